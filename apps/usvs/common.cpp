@@ -1,0 +1,39 @@
+#include "common.hpp"
+
+#include <iostream>
+
+#include "usvs/core/errors.hpp"
+
+namespace usvs::app {
+
+json to_json(const Eigen::MatrixXd& M) {
+  json rows = json::array();
+  for (int i = 0; i < M.rows(); ++i) {
+    json r = json::array();
+    for (int j = 0; j < M.cols(); ++j) r.push_back(M(i, j));
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+json vec_json(const Eigen::VectorXd& v) {
+  json a = json::array();
+  for (int i = 0; i < v.size(); ++i) a.push_back(v(i));
+  return a;
+}
+
+json pose_json(const core::Pose& T) { return vec_json(core::pose_to_vector(T)); }
+
+json pose_error_json(const core::PoseError& e) {
+  return {{"t_mm", e.t_mm}, {"r_deg", e.r_deg}, {"components", vec_json(e.components)}};
+}
+
+features::ProbeKind parse_probe(const std::string& s) {
+  if (s == "multi") return features::ProbeKind::multi;
+  if (s == "single") return features::ProbeKind::single;
+  throw core::InputError("--probe must be multi or single, not '" + s + "'");
+}
+
+void print_json(const json& j) { std::cout << j.dump(2) << std::endl; }
+
+}  // namespace usvs::app

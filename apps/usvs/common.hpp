@@ -1,0 +1,29 @@
+#pragma once
+// Shared by the subcommands: poses, JSON, output.
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "usvs/core/pose.hpp"
+#include "usvs/features/probe.hpp"
+
+namespace usvs::app {
+
+using nlohmann::json;
+
+[[nodiscard]] json to_json(const Eigen::MatrixXd& M);  // rows of numbers
+[[nodiscard]] json vec_json(const Eigen::VectorXd& v);
+[[nodiscard]] json pose_json(const core::Pose& T);    // [tx, ty, tz, rx, ry, rz] (mm, deg)
+[[nodiscard]] json pose_error_json(const core::PoseError& e);
+[[nodiscard]] features::ProbeKind parse_probe(const std::string& s);
+/// JSON document to stdout (numbers in shortest round-trip form).
+void print_json(const json& j);
+
+/// Set by a subcommand: 1 when the work ran but did not succeed (cli.md).
+inline int exit_status = 0;
+
+// Subcommand registration: each adds itself to the app and sets its callback.
+void add_features(CLI::App& app);
+void add_servo(CLI::App& app);
+
+}  // namespace usvs::app

@@ -1,0 +1,75 @@
+// usvs features: the sections, moments, features and interaction matrices at one pose.
+#include <Eigen/SVD>
+#include <cstdio>
+#include <iostream>
+
+#include "common.hpp"
+#include "usvs/core/errors.hpp"
+#include "usvs/io/mesh_io.hpp"
+
+namespace usvs::app {
+
+namespace {
+struct FeaturesArgs {
+  std::string mesh, pose, probe = "multi";
+  bool json = false;
+};
+
+json plane_json(const char* name, const features::PlaneView& p) {
+  const auto& m = p.moments.m;
+  const auto& f = p.features;
+  return {{"name", name},         {"loops", p.section.loops.size()}, {"segments", p.section.num_segments()},
+          {"m00", m[0][0]},       {"m10", m[1][0]},                   {"m01", m[0][1]},
+          {"m20", m[2][0]},       {"m11", m[1][1]},                   {"m02", m[0][2]},
+          {"m30", m[3][0]},       {"m21", m[2][1]},                   {"m12", m[1][2]},
+          {"m03", m[0][3]},       {"xg", f.xg},                       {"yg", f.yg},
+          {"alpha", f.alpha},     {"area", f.area},                   {"phi1", f.phi1},
+          {"phi2", f.phi2}};
+}
+
+void run(const FeaturesArgs& a) {
+  const features::ProbeKind kind = parse_probe(a.probe);
+  const core::Pose T = core::parse_pose(a.pose);
+  slicing::PlaneSlicer slicer(io::load_mesh(a.mesh));
+  features::View view;
+  features::observe(slicer, kind, T, view);
+  if (view.missing >= 0)
+    throw core::InputError(std::string("plane ") + features::plane_name(view.missing) + " does not cut the object at pose '" +
+                           a.pose + "'");
+  const features::FeatureSet set = features::paper_features(kind);
+  const Eigen::VectorXd s = features::feature_vector(view, set);
+  const Eigen::MatrixXd L = features::interaction_full(view, set);
+  const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(L).singularValues();
+
+  json j = {{"pose", pose_json(T)}, {"probe", a.probe}, {"planes", json::array()}};
+  for (std::size_t i = 0; i < view.planes.size(); ++i) j["planes"].push_back(plane_json(features::plane_name(int(i)), view.planes[i]));
+  j["s"] = vec_json(s);
+  j["L_full"] = to_json(L);
+  if (kind == features::ProbeKind::multi) j["L_simplified"] = to_json(features::interaction_simplified(view, set));
+  j["singular_values_full"] = vec_json(sv);
+  if (a.json) {
+    print_json(j);
+    return;
+  }
+  for (std::size_t i = 0; i < view.planes.size(); ++i) {
+    const auto& p = view.planes[i];
+    std::printf("%s: %zu loop(s), %zu segments, area %.4f mm2, centroid (%.4f, %.4f) mm, alpha %.3f deg, phi1 %.5f, phi2 %.5f\n",
+                features::plane_name(int(i)), p.section.loops.size(), p.section.num_segments(), p.features.area,
+                p.features.xg, p.features.yg, p.features.alpha * 180 / M_PI, p.features.phi1, p.features.phi2);
+  }
+  std::printf("s = [%s]\n", j["s"].dump().c_str());
+  std::printf("singular values of L_full: [%s]\n", j["singular_values_full"].dump().c_str());
+}
+}  // namespace
+
+void add_features(CLI::App& app) {
+  auto a = std::make_shared<FeaturesArgs>();
+  CLI::App* sub = app.add_subcommand("features", "Slice a mesh with the probe planes at a pose: moments, features s, L_s");
+  sub->add_option("--mesh", a->mesh, "closed surface mesh (STL, OBJ, PLY, OFF, ...), mm")->required();
+  sub->add_option("--pose", a->pose, "probe pose tx,ty,tz,rx,ry,rz (mm, theta*u deg), 16 numbers (4x4) or a file")->required();
+  sub->add_option("--probe", a->probe, "multi (US0, US1, US2) or single (US0)")->capture_default_str();
+  sub->add_flag("--json", a->json, "print one JSON document on stdout");
+  sub->callback([a] { run(*a); });
+}
+
+}  // namespace usvs::app

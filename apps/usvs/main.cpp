@@ -1,0 +1,32 @@
+// usvs: moment-based multi-plane ultrasound visual servoing and registration (cli.md).
+#include <iostream>
+
+#include "common.hpp"
+#include "usvs/core/errors.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"usvs: multi-plane ultrasound visual servoing and registration by image moments"};
+  app.set_version_flag("--version", std::string("usvs ") + USVS_VERSION);
+  app.require_subcommand(1);
+  app.failure_message([](const CLI::App*, const CLI::Error& e) {
+    return "usvs: error: " + std::string(e.what()) + " (see --help)\n";
+  });
+  usvs::app::add_features(app);
+  usvs::app::add_servo(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  } catch (const usvs::core::InputError& e) {
+    std::cerr << "usvs: error: " << e.what() << std::endl;
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "usvs: error: " << e.what() << std::endl;
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "usvs: internal error: " << e.what() << std::endl;
+    return 3;
+  }
+  return usvs::app::exit_status;
+}

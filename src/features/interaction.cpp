@@ -1,0 +1,81 @@
+#include "usvs/features/interaction.hpp"
+
+#include <cmath>
+
+namespace usvs::features {
+
+namespace {
+// 3-point Gauss-Legendre on [0, 1]: exact for the degree-4 integrands needed here.
+constexpr double kNode[3] = {0.5 - 0.3872983346207417, 0.5, 0.5 + 0.3872983346207417};
+constexpr double kWeight[3] = {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0};
+}  // namespace
+
+PlaneInteraction interaction_of(const core::Section& s, const moments::Moments& M) {
+  const auto& mu = M.mu;
+  const double xg = M.xg(), yg = M.yg(), m00 = M.m[0][0];
+
+  // S[a][b] = contour integral of x'^a y'^b sigma, with (x', y') about the centroid, a + b <= 4.
+  double S[5][5] = {};
+  const bool normals = s.has_normals();
+  if (normals)
+    for (const auto& l : s.loops) {
+      const std::size_t k = l.points.size();
+      for (std::size_t i = 0; i < k; ++i) {
+        const Eigen::Vector3d& n = l.normals[i];
+        const double nxy2 = n.x() * n.x() + n.y() * n.y();
+        if (nxy2 < 1e-24) continue;
+        const Eigen::Vector2d A = l.points[i] - Eigen::Vector2d(xg, yg), D = l.points[(i + 1) % k] - l.points[i];
+        const double sigma = n.z() * (n.x() * D.y() - n.y() * D.x()) / nxy2;
+        for (int q = 0; q < 3; ++q) {
+          const double x = A.x() + kNode[q] * D.x(), y = A.y() + kNode[q] * D.y(), w = kWeight[q] * sigma;
+          double xp = w;
+          for (int a = 0; a <= 4; ++a, xp *= x) {
+            double t = xp;
+            for (int b = 0; a + b <= 4; ++b, t *= y) S[a][b] += t;
+          }
+        }
+      }
+    }
+
+  // L of the moment of g = x'^p y'^q with the centroid frozen (section 2 and 4):
+  //   in-plane  (vx, vy, wz) = (-p mu_{p-1,q}, -q mu_{p,q-1},
+  //                            p (mu_{p-1,q+1} + yg mu_{p-1,q}) - q (mu_{p+1,q-1} + xg mu_{p,q-1}))
+  //   out-of-plane (vz, wx, wy) = (-S_pq, -(S_{p,q+1} + yg S_pq), S_{p+1,q} + xg S_pq)
+  auto mu_at = [&](int p, int q) { return p < 0 || q < 0 ? 0.0 : mu[p][q]; };
+  auto L_frozen = [&](int p, int q) {
+    Row6 r;
+    r(0) = -p * mu_at(p - 1, q);
+    r(1) = -q * mu_at(p, q - 1);
+    r(5) = p * (mu_at(p - 1, q + 1) + yg * mu_at(p - 1, q)) - q * (mu_at(p + 1, q - 1) + xg * mu_at(p, q - 1));
+    r(2) = -S[p][q];
+    r(3) = -(S[p][q + 1] + yg * S[p][q]);
+    r(4) = S[p + 1][q] + xg * S[p][q];
+    return r;
+  };
+
+  PlaneInteraction L;
+  L.out_of_plane = normals;
+  L.area = L_frozen(0, 0);
+  L.xg = L_frozen(1, 0) / m00;
+  L.yg = L_frozen(0, 1) / m00;
+  // L_mu_pq = L^fr_pq - p mu_{p-1,q} L_xg - q mu_{p,q-1} L_yg (the correction vanishes for order 2).
+  auto L_mu = [&](int p, int q) { return Row6(L_frozen(p, q) - p * mu_at(p - 1, q) * L.xg - q * mu_at(p, q - 1) * L.yg); };
+  const Row6 L20 = L_mu(2, 0), L02 = L_mu(0, 2), L11 = L_mu(1, 1);
+  const double d = mu[2][0] - mu[0][2], Delta = d * d + 4 * mu[1][1] * mu[1][1];
+  L.alpha = (d * L11 - mu[1][1] * (L20 - L02)) / Delta;
+  L.sqrt_a = L.area / (2 * std::sqrt(m00));
+  const double N = mu[1][1] * mu[1][1] - mu[2][0] * mu[0][2];
+  const Row6 LN = 2 * mu[1][1] * L11 - mu[0][2] * L20 - mu[2][0] * L02;
+  const Row6 LD = 2 * d * (L20 - L02) + 8 * mu[1][1] * L11;
+  L.phi1 = (Delta * LN - N * LD) / (Delta * Delta);
+
+  const Row6 L30 = L_mu(3, 0), L21 = L_mu(2, 1), L12 = L_mu(1, 2), L03 = L_mu(0, 3);
+  const double A = mu[3][0] - 3 * mu[1][2], B = 3 * mu[2][1] - mu[0][3];
+  const double C = mu[3][0] + mu[1][2], E = mu[2][1] + mu[0][3];
+  const Row6 LA = L30 - 3 * L12, LB = 3 * L21 - L03, LC = L30 + L12, LE = L21 + L03;
+  const double den = C * C + E * E;
+  L.phi2 = (2 * (A * LA + B * LB) * den - 2 * (A * A + B * B) * (C * LC + E * LE)) / (den * den);
+  return L;
+}
+
+}  // namespace usvs::features

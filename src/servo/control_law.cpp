@@ -1,0 +1,23 @@
+#include "usvs/servo/control_law.hpp"
+
+#include <Eigen/SVD>
+#include <algorithm>
+
+namespace usvs::servo {
+
+core::Vector6d control_law(const Eigen::MatrixXd& L_s, const Eigen::VectorXd& error, double lambda, double rcond) {
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(L_s, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  const Eigen::VectorXd& sv = svd.singularValues();
+  Eigen::VectorXd inv = Eigen::VectorXd::Zero(sv.size());
+  for (int i = 0; i < sv.size(); ++i)
+    if (sv(i) > rcond * sv(0)) inv(i) = 1.0 / sv(i);
+  return -lambda * svd.matrixV() * inv.asDiagonal() * svd.matrixU().transpose() * error;
+}
+
+core::Vector6d limit_step(const core::Vector6d& v, double max_t, double max_r) {
+  const double t = v.head<3>().norm(), r = v.tail<3>().norm();
+  const double scale = std::min({1.0, t > max_t ? max_t / t : 1.0, r > max_r ? max_r / r : 1.0});
+  return v * scale;
+}
+
+}  // namespace usvs::servo

@@ -8,6 +8,9 @@ endfunction()
 usvs_stage(core core/pose.cpp core/mesh.cpp core/shapes.cpp)
 target_link_libraries(usvs_core PUBLIC Eigen3::Eigen)
 
+usvs_stage(phantoms phantoms/phantoms.cpp phantoms/mesh_union.cpp)
+target_link_libraries(usvs_phantoms PUBLIC usvs_core PRIVATE CGAL::CGAL)
+
 usvs_stage(io io/mesh_io.cpp io/mesh_orient.cpp)
 target_link_libraries(usvs_io PUBLIC usvs_core PRIVATE assimp::assimp CGAL::CGAL)
 

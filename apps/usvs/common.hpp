@@ -25,5 +25,6 @@ inline int exit_status = 0;
 // Subcommand registration: each adds itself to the app and sets its callback.
 void add_features(CLI::App& app);
 void add_servo(CLI::App& app);
+void add_phantom(CLI::App& app);
 
 }  // namespace usvs::app

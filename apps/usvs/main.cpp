@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   });
   usvs::app::add_features(app);
   usvs::app::add_servo(app);
+  usvs::app::add_phantom(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -56,8 +56,7 @@ void run(const ServoArgs& a) {
 
   if (!a.out.empty()) {
     std::filesystem::create_directories(a.out);
-    const features::FeatureSet set = opt.features == servo::FeatureChoice::extended ? features::extended_features()
-                                                                                    : features::paper_features(opt.probe);
+    const features::FeatureSet set = features::paper_features(opt.probe);  // the history records these
     features::View end;
     features::observe(slicer, opt.probe, r.pose, end, false);
     write_iterations_csv(a.out, r, set, features::feature_vector(desired.view, set), &TG);

@@ -19,15 +19,15 @@ TriMesh geodesic_sphere(int n) {
   // points on shared edges are computed once, identically.
   std::map<std::array<int, 6>, int> index;
   auto vertex = [&](const int c[3], int wa, int wb, int wc) {
-    std::array<std::pair<int, int>, 3> cw = {{{c[0], wa}, {c[1], wb}, {c[2], wc}}};
+    constexpr int kNone = 1 << 30;  // corners of zero weight sort last and drop out of the key
+    std::array<std::pair<int, int>, 3> cw = {{{wa ? c[0] : kNone, wa}, {wb ? c[1] : kNone, wb}, {wc ? c[2] : kNone, wc}}};
     std::sort(cw.begin(), cw.end());
     std::array<int, 6> key{};
     Eigen::Vector3d x = Eigen::Vector3d::Zero();
     for (int i = 0; i < 3; ++i) {
-      const int w = cw[i].second;
-      key[2 * i] = w ? cw[i].first : -1;
-      key[2 * i + 1] = w;
-      if (w) x += double(w) * V[cw[i].first];
+      key[2 * i] = cw[i].first;
+      key[2 * i + 1] = cw[i].second;
+      if (cw[i].second) x += double(cw[i].second) * V[cw[i].first];
     }
     auto [it, fresh] = index.emplace(key, int(m.vertices.size()));
     if (fresh) m.vertices.push_back(x.normalized());

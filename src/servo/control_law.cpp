@@ -5,12 +5,13 @@
 
 namespace usvs::servo {
 
-core::Vector6d control_law(const Eigen::MatrixXd& L_s, const Eigen::VectorXd& error, double lambda, double rcond) {
+core::Vector6d control_law(const Eigen::MatrixXd& L_s, const Eigen::VectorXd& error, double lambda, double damping) {
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(L_s, Eigen::ComputeThinU | Eigen::ComputeThinV);
   const Eigen::VectorXd& sv = svd.singularValues();
+  const double mu2 = damping * damping * sv(0) * sv(0);
   Eigen::VectorXd inv = Eigen::VectorXd::Zero(sv.size());
   for (int i = 0; i < sv.size(); ++i)
-    if (sv(i) > rcond * sv(0)) inv(i) = 1.0 / sv(i);
+    if (sv(i) > 1e-14 * sv(0)) inv(i) = sv(i) / (sv(i) * sv(i) + mu2);
   return -lambda * svd.matrixV() * inv.asDiagonal() * svd.matrixU().transpose() * error;
 }
 

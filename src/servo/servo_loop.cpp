@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <random>
 #include <stdexcept>
 
 #include "usvs/servo/control_law.hpp"
@@ -16,6 +17,7 @@ const char* to_string(Status s) {
   switch (s) {
     case Status::converged: return "converged";
     case Status::feature_alias: return "feature_alias";
+    case Status::unobservable: return "unobservable";
     case Status::max_iterations: return "max_iterations";
     case Status::stagnated: return "stagnated";
     case Status::lost_section: return "lost_section";
@@ -48,20 +50,129 @@ std::vector<InvariantCheck> check_invariants(const features::View& v, const feat
   auto is_used = [&](int plane, features::Feature f) {
     return std::any_of(used.begin(), used.end(), [&](const auto& r) { return r.plane == plane && r.feature == f; });
   };
+  struct Inv {
+    double polar, anisotropy, skew, skew_b;
+  };
+  auto invariants = [](const moments::Moments& M) {
+    const auto& mu = M.mu;
+    const double a = M.area(), a2 = a * a, a52 = a2 * std::sqrt(a);
+    return Inv{(mu[2][0] + mu[0][2]) / a2, std::hypot(mu[2][0] - mu[0][2], 2 * mu[1][1]) / a2,
+               std::hypot(mu[3][0] + mu[1][2], mu[2][1] + mu[0][3]) / a52,
+               std::hypot(mu[3][0] - 3 * mu[1][2], 3 * mu[2][1] - mu[0][3]) / a52};
+  };
   for (std::size_t i = 0; i < v.planes.size(); ++i) {
     const auto& p = v.planes[i].features;
     const auto& q = goal.planes[i].features;
+    const Inv ip = invariants(v.planes[i].moments), iq = invariants(goal.planes[i].moments);
     const std::string n = std::to_string(i);
     const double size = std::sqrt(q.area);
     out.push_back({"area" + n, p.area, q.area, std::abs(p.area - q.area) / q.area});
-    out.push_back({"phi1_" + n, p.phi1, q.phi1, std::abs(p.phi1 - q.phi1)});
-    if (std::isfinite(q.phi2) && std::isfinite(p.phi2))
-      out.push_back({"phi2_" + n, p.phi2, q.phi2, std::abs(p.phi2 - q.phi2) / std::max(1.0, std::abs(q.phi2))});
+    out.push_back({"polar" + n, ip.polar, iq.polar, std::abs(ip.polar - iq.polar)});
+    out.push_back({"anisotropy" + n, ip.anisotropy, iq.anisotropy, std::abs(ip.anisotropy - iq.anisotropy)});
+    out.push_back({"skew" + n, ip.skew, iq.skew, std::abs(ip.skew - iq.skew)});
+    out.push_back({"skew_b" + n, ip.skew_b, iq.skew_b, std::abs(ip.skew_b - iq.skew_b)});
     if (!is_used(int(i), features::Feature::xg)) out.push_back({"xg" + n, p.xg, q.xg, std::abs(p.xg - q.xg) / size});
     if (!is_used(int(i), features::Feature::yg)) out.push_back({"yg" + n, p.yg, q.yg, std::abs(p.yg - q.yg) / size});
   }
   std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.deviation > b.deviation; });
   return out;
+}
+}  // namespace
+
+namespace {
+// One run of eq. (1) with one feature set from T, appending to r.history (the paper's features
+// are recorded whatever the set). Leaves T at the last pose where every plane cut the object.
+Status run_phase(slicing::PlaneSlicer& slicer, core::Pose& T, const Desired& desired, const features::FeatureSet& set,
+                 const features::FeatureSet& paper, const ServoOptions& opt, int phase, ServoResult& r, features::View& v) {
+  const Eigen::VectorXd s_star = features::feature_vector(desired.view, set);
+  const Eigen::VectorXd p_star = features::feature_vector(desired.view, paper);
+  const double max_t = opt.max_step_mm > 0 ? opt.max_step_mm : 0.1 * slicer.bbox_diagonal();
+  const double max_r = opt.max_step_deg * M_PI / 180.0;
+  core::Pose T_prev = T;
+  core::Vector6d step = core::Vector6d::Zero();
+  double best = std::numeric_limits<double>::infinity();
+  for (int k = 0, best_k = 0;; ++k, ++r.iterations) {
+    features::observe(slicer, opt.probe, T, v);
+    // A step that loses a section is halved from the previous pose (at most 10 times).
+    for (int h = 0; v.missing >= 0 && k > 0 && h < 10; ++h) {
+      step *= 0.5;
+      T = T_prev * core::exp_se3(step);
+      features::observe(slicer, opt.probe, T, v);
+    }
+    if (v.missing >= 0) {
+      T = T_prev;
+      if (k > 0) features::observe(slicer, opt.probe, T, v);
+      return Status::lost_section;
+    }
+    const Eigen::VectorXd e = features::feature_error(set, features::feature_vector(v, set), s_star);
+    const double en = e.norm();
+    if (opt.keep_history) {
+      const Eigen::VectorXd p = features::feature_vector(v, paper);
+      const Eigen::VectorXd pe = features::feature_error(paper, p, p_star);
+      r.history.push_back({r.iterations, phase, p, pe, pe.norm(), T});
+    }
+    r.feature_error = en;
+    if (en < opt.tolerance) return Status::converged;
+    if (r.iterations >= opt.max_iterations) return Status::max_iterations;
+    if (en < 0.5 * best) {
+      best = en;
+      best_k = k;
+    } else if (k - best_k > opt.stagnation_window) {
+      return Status::stagnated;
+    }
+    const Eigen::MatrixXd L = opt.matrix == MatrixKind::full ? features::interaction_full(v, set)
+                                                             : features::interaction_simplified(v, set);
+    if (!L.allFinite()) return Status::singular_matrix;
+    step = limit_step(control_law(L, e, opt.gain, opt.damping), max_t, max_r);
+    // What is left of the error lies where the features barely see (the damped directions).
+    if (step.head<3>().norm() + step.tail<3>().norm() * slicer.bbox_diagonal() < opt.step_tolerance * slicer.bbox_diagonal())
+      return Status::converged;
+    T_prev = T;
+    T = T * core::exp_se3(step);  // T <- T exp(dt v), in the probe's own frame
+  }
+}
+
+// One attempt from T0: the extended set first when chosen, then the paper's six.
+ServoResult attempt(slicing::PlaneSlicer& slicer, const core::Pose& T0, const Desired& desired, const ServoOptions& opt) {
+  const features::FeatureSet paper = features::paper_features(opt.probe);
+  ServoResult r;
+  features::View v;
+  core::Pose T = T0;
+  if (opt.features == FeatureChoice::extended) {
+    r.status = run_phase(slicer, T, desired, features::extended_features(), paper, opt, 0, r, v);
+    if (r.status != Status::lost_section && r.status != Status::max_iterations)
+      r.status = run_phase(slicer, T, desired, paper, paper, opt, 1, r, v);
+  } else {
+    r.status = run_phase(slicer, T, desired, paper, paper, opt, 0, r, v);
+  }
+  r.pose = T;
+  if (v.missing < 0) {
+    r.invariants = check_invariants(v, desired.view, paper);
+    if (r.status == Status::converged && r.invariants.front().deviation > opt.invariant_tolerance)
+      r.status = Status::feature_alias;
+    // Observability at the result: singular values of the full matrix of all features used.
+    const features::FeatureSet used = opt.features == FeatureChoice::extended ? features::extended_features() : paper;
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(features::interaction_full(v, used), Eigen::ComputeFullV);
+    r.singular_values = svd.singularValues();
+    const double smin = r.singular_values(5), smax = r.singular_values(0);
+    r.condition_number = smin > 0 ? smax / smin : std::numeric_limits<double>::infinity();
+    if (!(smin > opt.damping * smax)) {
+      r.unobservable = describe_motion(svd.matrixV().col(5));
+      // Converged, or stalled on the motion the features do not see, with all invariants matching.
+      const bool match = r.invariants.front().deviation <= opt.invariant_tolerance;
+      if (r.status == Status::converged || (r.status == Status::stagnated && match)) r.status = Status::unobservable;
+    }
+  }
+  return r;
+}
+
+// Converged first, then the smallest largest invariant deviation.
+bool better(const ServoResult& a, const ServoResult& b) {
+  auto rank = [](const ServoResult& r) { return r.status == Status::converged ? 0 : r.status == Status::unobservable ? 1 : 2; };
+  if (rank(a) != rank(b)) return rank(a) < rank(b);
+  const double da = a.invariants.empty() ? 1e300 : a.invariants.front().deviation;
+  const double db = b.invariants.empty() ? 1e300 : b.invariants.front().deviation;
+  return da < db;
 }
 }  // namespace
 
@@ -73,85 +184,26 @@ ServoResult servo(slicing::PlaneSlicer& slicer, const core::Pose& T0, const Desi
   if (int(desired.view.planes.size()) != features::num_planes(opt.probe) || desired.view.missing >= 0)
     throw std::invalid_argument("the desired view does not match the probe or misses the object");
 
-  const features::FeatureSet paper = features::paper_features(opt.probe);
-  const features::FeatureSet set = opt.features == FeatureChoice::extended ? features::extended_features() : paper;
-  const Eigen::VectorXd s_star = features::feature_vector(desired.view, set);
-  const double max_t = opt.max_step_mm > 0 ? opt.max_step_mm : 0.1 * slicer.bbox_diagonal();
-  const double max_r = opt.max_step_deg * M_PI / 180.0;
-
-  ServoResult res;
-  features::View v;
-  core::Pose T = T0, T_prev = T0;
-  core::Vector6d step = core::Vector6d::Zero();
-  double best = std::numeric_limits<double>::infinity();
-  int best_k = 0;
   const auto t_start = std::chrono::steady_clock::now();
-  int k = 0;
-  for (;; ++k) {
-    features::observe(slicer, opt.probe, T, v);
-    // A step that loses a section is halved from the previous pose (at most 10 times).
-    for (int h = 0; v.missing >= 0 && k > 0 && h < 10; ++h) {
-      step *= 0.5;
-      T = T_prev * core::exp_se3(step);
-      features::observe(slicer, opt.probe, T, v);
-    }
-    if (v.missing >= 0) {
-      res.status = Status::lost_section;
-      if (k > 0) T = T_prev;
-      break;
-    }
-    const Eigen::VectorXd s = features::feature_vector(v, set);
-    const Eigen::VectorXd e = features::feature_error(set, s, s_star);
-    const double en = e.norm();
-    if (opt.keep_history) res.history.push_back({k, s, e, en, T});
-    res.feature_error = en;
-    if (en < opt.tolerance) {
-      res.status = Status::converged;
-      break;
-    }
-    if (k >= opt.max_iterations) {
-      res.status = Status::max_iterations;
-      break;
-    }
-    if (en < 0.5 * best) {
-      best = en;
-      best_k = k;
-    } else if (k - best_k > opt.stagnation_window) {
-      res.status = Status::stagnated;
-      break;
-    }
-    const Eigen::MatrixXd L = opt.matrix == MatrixKind::full ? features::interaction_full(v, set)
-                                                             : features::interaction_simplified(v, set);
-    if (!L.allFinite()) {
-      res.status = Status::singular_matrix;
-      break;
-    }
-    const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(L).singularValues();
-    if (sv(5) < 1e-9 * sv(0)) {
-      res.status = Status::singular_matrix;
-      break;
-    }
-    step = limit_step(control_law(L, e, opt.gain), max_t, max_r);
-    T_prev = T;
-    T = T * core::exp_se3(step);  // T <- T exp(dt v), in the probe's own frame
+  ServoResult res = attempt(slicer, T0, desired, opt);
+  int total = res.iterations;
+  // Restarts from starts turned and shifted at random about T0 (deterministic sequence).
+  std::mt19937 rng(12345);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int i = 0; i < opt.restarts && res.status != Status::converged; ++i) {
+    core::Vector6d d;
+    for (int j = 0; j < 6; ++j) d(j) = u(rng) * (j < 3 ? opt.restart_mm : opt.restart_deg * M_PI / 180.0);
+    ServoOptions o = opt;
+    o.max_iterations = std::max(0, opt.max_iterations - total);
+    if (o.max_iterations == 0) break;
+    ServoResult r = attempt(slicer, T0 * core::exp_se3(d), desired, o);
+    total += r.iterations;
+    r.restarts = i + 1;
+    if (better(r, res)) res = std::move(r);
   }
+  res.iterations = total;
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count();
-  res.iterations = k;
-  res.ms_per_iteration = ms / std::max(1, k + 1);
-  res.pose = T;
-
-  if (v.missing < 0) {
-    res.invariants = check_invariants(v, desired.view, set);
-    if (res.status == Status::converged && !res.invariants.empty() && res.invariants.front().deviation > opt.invariant_tolerance)
-      res.status = Status::feature_alias;
-    // Observability at the result: singular values of the paper's full matrix.
-    const Eigen::MatrixXd L = features::interaction_full(v, paper);
-    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(L, Eigen::ComputeFullV);
-    res.singular_values = svd.singularValues();
-    const double smin = res.singular_values(5), smax = res.singular_values(0);
-    res.condition_number = smin > 0 ? smax / smin : std::numeric_limits<double>::infinity();
-    if (!(smin > 1e-3 * smax)) res.unobservable = describe_motion(svd.matrixV().col(5));
-  }
+  res.ms_per_iteration = ms / std::max(1, total);
   return res;
 }
 

@@ -11,11 +11,16 @@
 namespace usvs::servo {
 
 enum class MatrixKind { full, simplified };
+/// paper: the six features of eq. 5 (or reference [8]'s for one plane), exactly the paper's law.
+/// extended: first the twelve of features::extended_features() (least squares), which have
+/// fewer false matches, then the paper's six from where that ended, to match them exactly.
 enum class FeatureChoice { paper, extended };
 
 enum class Status {
   converged,       ///< features matched and the invariants the law did not use agree too
   feature_alias,   ///< features matched but the unused invariants disagree: a wrong pose
+  unobservable,    ///< features and invariants matched, but a motion leaves them unchanged
+                   ///< (a body of revolution's roll): the pose is known only up to that motion
   max_iterations,  ///< ran out of iterations
   stagnated,       ///< the error stopped decreasing
   lost_section,    ///< a plane no longer cuts the object
@@ -36,37 +41,54 @@ struct ServoOptions {
   FeatureChoice features = FeatureChoice::paper;
   double gain = 1.0;          ///< lambda; one iteration is a step of dt = 1
   int max_iterations = 500;
-  double tolerance = 1e-9;    ///< converged when |s - s*| (mm and rad mixed, as in s) is below
+  double tolerance = 1e-9;    ///< converged when |s - s*| (mm and rad mixed, as in s) is below,
+  double step_tolerance = 1e-10;  ///< or when a step moves less than this times the mesh size
   double max_step_mm = 0;     ///< step limit; 0: a tenth of the mesh's bounding-box diagonal
   double max_step_deg = 15;
+  /// Damping of the pseudo-inverse (control_law), relative to the largest singular value; at
+  /// the end a singular value below it names an unobservable motion.
+  double damping = 1e-3;
   int stagnation_window = 60; ///< stagnated when the best error did not halve over this many iterations
-  /// Invariant check at a feature match: relative tolerance on the section areas, absolute on
-  /// phi1 and on the unused centroid coordinates (mm, relative to sqrt(area)).
+  /// Invariant check at a feature match (see InvariantCheck): the largest deviation allowed.
   double invariant_tolerance = 1e-4;
+  /// When an attempt does not converge, retry from starts moved at random about T0 by up to
+  /// restart_mm and restart_deg on each axis; the best attempt is kept.
+  int restarts = 0;
+  double restart_mm = 5;
+  double restart_deg = 30;
   bool keep_history = true;
 };
 
+/// One iteration, always with the paper's features (whatever the law used).
 struct Iteration {
   int k = 0;
+  int phase = 0;  ///< 0: the first feature set; 1: the paper's six after the extended set
   Eigen::VectorXd s, error;
   double error_norm = 0;
   core::Pose pose;
 };
 
-/// One quantity the control law did not use, compared at the end.
+/// One quantity the control law did not use, compared at the end. For each plane: the area
+/// (deviation relative to the desired area); the rotation invariants of order 2 and 3 in
+/// Lipschitz form, dimensionless, compared absolutely: "polar" (mu20 + mu02) / a^2 and
+/// "anisotropy" sqrt((mu20 - mu02)^2 + 4 mu11^2) / a^2 (phi1 is their ratio, ill-conditioned
+/// near a circle), "skew" sqrt((mu30 + mu12)^2 + (mu21 + mu03)^2) / a^(5/2) and "skew_b"
+/// sqrt((mu30 - 3mu12)^2 + (3mu21 - mu03)^2) / a^(5/2) (phi2 is their squared ratio); the
+/// centroid coordinates the law did not use (deviation relative to sqrt(a)).
 struct InvariantCheck {
-  std::string name;  ///< e.g. "area1", "phi1_2", "yg1"
-  double value = 0, desired = 0, deviation = 0;  ///< deviation in the units of the tolerance
+  std::string name;  ///< e.g. "area1", "anisotropy2", "yg1"
+  double value = 0, desired = 0, deviation = 0;
 };
 
 struct ServoResult {
   Status status = Status::max_iterations;
-  int iterations = 0;
-  double feature_error = 0;  ///< |s - s*| at the end (the paper's features)
+  int iterations = 0;        ///< over all attempts
+  int restarts = 0;          ///< which attempt this is (0: from T0)
+  double feature_error = 0;  ///< |s - s*| at the end, over the features the law used
   core::Pose pose;           ///< the final pose
-  std::vector<Iteration> history;
+  std::vector<Iteration> history;  ///< of the attempt kept
   std::vector<InvariantCheck> invariants;  ///< sorted by deviation, largest first
-  Eigen::VectorXd singular_values;         ///< of the full matrix at the final pose
+  Eigen::VectorXd singular_values;         ///< of the full matrix of all the features used, at the final pose
   double condition_number = 0;
   std::string unobservable;  ///< the motion with a near-zero singular value, if any
   double ms_per_iteration = 0;

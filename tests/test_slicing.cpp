@@ -1,0 +1,796 @@
+// PlaneSlicer against exact geometry (conic sections of ellipsoids and spheres, torus sections,
+// polyhedra cut through their vertices), against a face-by-face brute force, and against
+// CGAL's Polygon_mesh_slicer.
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <optional>
+#include <random>
+#include <vector>
+
+#include "slicing/cgal_reference_slicer.hpp"
+#include "usvs/core/shapes.hpp"
+#include "usvs/features/features.hpp"
+#include "usvs/moments/contour_moments.hpp"
+#include "usvs/slicing/plane_slicer.hpp"
+
+using namespace usvs;
+using core::Pose;
+using core::Section;
+using core::TriMesh;
+using Eigen::Matrix2d;
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+using V2 = Eigen::Vector2d;
+
+namespace {
+
+Pose make_pose(const Matrix3d& R, const Vector3d& t) {
+  Pose T = Pose::Identity();
+  T.linear() = R;
+  T.translation() = t;
+  return T;
+}
+
+Matrix3d random_rotation(std::mt19937& g) {
+  std::normal_distribution<double> n(0, 1);
+  Eigen::Quaterniond q(n(g), n(g), n(g), n(g));
+  return q.normalized().toRotationMatrix();
+}
+
+// The plane frame whose z axis is `normal` (x axis completed arbitrarily).
+Matrix3d frame_with_normal(const Vector3d& normal) {
+  const Vector3d z = normal.normalized();
+  const Vector3d x = z.unitOrthogonal(), y = z.cross(x);
+  Matrix3d R;
+  R << x, y, z;
+  return R;
+}
+
+double max_edge(const TriMesh& m) {
+  double h = 0;
+  for (const auto& f : m.faces)
+    for (int k = 0; k < 3; ++k) h = std::max(h, (m.vertices[f[k]] - m.vertices[f[(k + 1) % 3]]).norm());
+  return h;
+}
+
+TriMesh scaled_sphere(int n, double radius, const Vector3d& center = Vector3d::Zero()) {
+  TriMesh m = core::geodesic_sphere(n);
+  core::transform(m, radius * Matrix3d::Identity(), center);
+  return m;
+}
+
+TriMesh octahedron(double s) {
+  TriMesh m;
+  m.vertices = {{s, 0, 0}, {-s, 0, 0}, {0, s, 0}, {0, -s, 0}, {0, 0, s}, {0, 0, -s}};
+  m.faces = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+  return m;
+}
+
+// Each triangle split in four at its edge midpoints (flat: the same solid, more vertices).
+TriMesh subdivide(const TriMesh& in) {
+  TriMesh m;
+  m.vertices = in.vertices;
+  std::map<std::pair<int, int>, int> mid;
+  auto midpoint = [&](int a, int b) {
+    const auto key = std::minmax(a, b);
+    auto [it, fresh] = mid.emplace(key, int(m.vertices.size()));
+    if (fresh) m.vertices.push_back((in.vertices[a] + in.vertices[b]) / 2);
+    return it->second;
+  };
+  for (const auto& [a, b, c] : in.faces) {
+    const int ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
+    m.faces.push_back({a, ab, ca});
+    m.faces.push_back({ab, b, bc});
+    m.faces.push_back({ca, bc, c});
+    m.faces.push_back({ab, bc, ca});
+  }
+  return m;
+}
+
+double signed_area(const core::Loop& l) {
+  double a = 0;
+  for (std::size_t i = 0; i < l.points.size(); ++i) {
+    const V2& p = l.points[i];
+    const V2& q = l.points[(i + 1) % l.points.size()];
+    a += p.x() * q.y() - q.x() * p.y();
+  }
+  return a / 2;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Brute force: every face the plane crosses (a vertex on the plane counts as above, as the
+// slicer documents) contributes one segment, from where its boundary (counter-clockwise about
+// the outward normal) goes from above to below, to where it comes back up.
+struct Segment {
+  V2 a, b;
+  Vector3d n;  // face normal in the plane frame
+};
+
+std::vector<Segment> brute_force_segments(const TriMesh& m, const Pose& T) {
+  const Matrix3d Rt = T.linear().transpose();
+  const Vector3d o = T.translation();
+  std::vector<Segment> out;
+  for (std::size_t f = 0; f < m.faces.size(); ++f) {
+    Vector3d p[3];
+    double d[3];
+    bool up[3];
+    for (int k = 0; k < 3; ++k) {
+      p[k] = Rt * (m.vertices[m.faces[f][k]] - o);
+      d[k] = p[k].z();
+      up[k] = d[k] >= 0;
+    }
+    if (up[0] == up[1] && up[1] == up[2]) continue;
+    Segment s{V2::Zero(), V2::Zero(), Vector3d::Zero()};
+    for (int k = 0; k < 3; ++k) {
+      const int k1 = (k + 1) % 3;
+      if (up[k] == up[k1]) continue;
+      const double t = d[k] / (d[k] - d[k1]);
+      const Vector3d x = p[k] + t * (p[k1] - p[k]);
+      (up[k] ? s.a : s.b) = x.head<2>();
+    }
+    s.n = Rt * m.face_normal(f);
+    out.push_back(s);
+  }
+  return out;
+}
+
+// Structural checks of a section against the brute force: as many segments as crossed faces;
+// every segment of every loop is one face's segment (same endpoints, same direction, same
+// normal), each used once, so the loops chain the faces' segments end to start; every
+// segment runs with the region on its left: D = b - a is a positive multiple of (-n.y, n.x).
+void check_structure(const TriMesh& m, const Pose& T, const Section& s) {
+  const std::vector<Segment> ref = brute_force_segments(m, T);
+  ASSERT_EQ(s.num_segments(), ref.size());
+  const double L = (m.bbox_max() - m.bbox_min()).norm() + T.translation().norm();
+  const double tol = 1e-11 * L;
+  // Candidates by the x of their start, to keep the matching near linear.
+  std::vector<std::pair<double, int>> by_x;
+  for (std::size_t i = 0; i < ref.size(); ++i) by_x.emplace_back(ref[i].a.x(), int(i));
+  std::sort(by_x.begin(), by_x.end());
+  std::vector<char> used(ref.size(), 0);
+  std::size_t unmatched = 0, misoriented = 0, off_face = 0;
+  for (const auto& l : s.loops) {
+    ASSERT_EQ(l.normals.size(), l.points.size());
+    ASSERT_GE(l.points.size(), 3u);
+    for (std::size_t k = 0; k < l.points.size(); ++k) {
+      const V2 a = l.points[k], b = l.points[(k + 1) % l.points.size()];
+      const Vector3d& n = l.normals[k];
+      int found = -1;
+      for (auto it = std::lower_bound(by_x.begin(), by_x.end(), std::pair{a.x() - tol, -1}); it != by_x.end() && it->first <= a.x() + tol; ++it) {
+        const Segment& r = ref[it->second];
+        if (!used[it->second] && (r.a - a).norm() <= tol && (r.b - b).norm() <= tol && (r.n - n).norm() <= 1e-9) {
+          found = it->second;
+          break;
+        }
+      }
+      if (found < 0) {
+        ++unmatched;
+      } else {
+        used[found] = 1;
+      }
+      const V2 D = b - a;
+      const double len = D.norm(), nxy = n.head<2>().norm();
+      if (len <= tol || nxy < 1e-9) continue;  // zero-length segment (at a vertex on the plane) or face in the plane
+      if (-n.y() * D.x() + n.x() * D.y() < -1e-12 * len * nxy) ++misoriented;
+      if (std::abs(n.x() * D.x() + n.y() * D.y()) > 1e-9 * len * nxy) ++off_face;  // D lies in the face
+    }
+  }
+  EXPECT_EQ(unmatched, 0u);
+  EXPECT_EQ(misoriented, 0u);
+  EXPECT_EQ(off_face, 0u);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The exact section of the ellipsoid x^T A x <= 1, A = diag(1/a^2, 1/b^2, 1/c^2), by the plane
+// z = 0 of T: with x = o + E p (E = the plane's x and y axes), p^T Q p + 2 beta^T p + o^T A o <= 1,
+// Q = E^T A E, beta = E^T A o: the ellipse (p - p0)^T (Q / k) (p - p0) <= 1 with p0 = -Q^-1 beta,
+// k = 1 - o^T A o + beta^T Q^-1 beta. Its area is pi k / sqrt(det Q) and its second central
+// moments area / 4 * k Q^-1.
+struct ExactEllipse {
+  double area;
+  V2 centroid;
+  Matrix2d mu;          // mu20 mu11; mu11 mu02
+  double major, minor;  // semi-axes
+  double min_sin;       // smallest sine of the angle between plane and surface along the curve
+  double min_rho;       // smallest radius of curvature of the surface along the curve
+};
+
+std::optional<ExactEllipse> ellipsoid_section(const Vector3d& axes, const Pose& T) {
+  const Matrix3d A = axes.cwiseInverse().cwiseAbs2().asDiagonal();
+  const Eigen::Matrix<double, 3, 2> E = T.linear().leftCols<2>();
+  const Vector3d o = T.translation(), ez = T.linear().col(2);
+  const Matrix2d Q = E.transpose() * A * E;
+  const V2 beta = E.transpose() * A * o;
+  const Matrix2d Qi = Q.inverse();
+  const double k = 1 - o.dot(A * o) + beta.dot(Qi * beta);
+  if (k <= 0) return std::nullopt;
+  ExactEllipse e;
+  e.centroid = -Qi * beta;
+  e.area = M_PI * k / std::sqrt(Q.determinant());
+  e.mu = e.area / 4 * k * Qi;
+  const Eigen::SelfAdjointEigenSolver<Matrix2d> es(Q / k);
+  e.major = 1 / std::sqrt(es.eigenvalues()(0));
+  e.minor = 1 / std::sqrt(es.eigenvalues()(1));
+  e.min_sin = 1;
+  e.min_rho = 1e300;
+  for (int i = 0; i < 720; ++i) {
+    const double t = 2 * M_PI * i / 720;
+    const V2 p = e.centroid + es.eigenvectors() * V2(e.major * std::cos(t), e.minor * std::sin(t));
+    const Vector3d x = o + E * p, n = (A * x).normalized();
+    EXPECT_NEAR(x.dot(A * x), 1, 1e-9);  // the truth itself is on the quadric
+    e.min_sin = std::min(e.min_sin, std::sqrt(std::max(0.0, 1 - n.dot(ez) * n.dot(ez))));
+    // Normal curvature of x^T A x = 1 along a tangent t: t^T A t / |A x|; the largest over t
+    // is the top eigenvalue of A restricted to the tangent plane.
+    Eigen::Matrix<double, 3, 2> Tb;
+    Tb << n.unitOrthogonal(), n.cross(n.unitOrthogonal());
+    const double kmax = Eigen::SelfAdjointEigenSolver<Matrix2d>(Tb.transpose() * A * Tb).eigenvalues()(1) / (A * x).norm();
+    e.min_rho = std::min(e.min_rho, 1 / kmax);
+  }
+  return e;
+}
+
+struct EllipseErrors {
+  double area_rel = 0, area_bound_rel = 0;  // |dA| / A and its bound
+  double centroid = 0, centroid_bound = 0;  // mm
+  double mu_rel = 0, mu_bound_rel = 0;      // max |d mu| / (A R^2)
+  double alpha = 0, alpha_bound = 0;        // rad (only where the ellipse is not near a circle)
+  bool alpha_checked = false;
+};
+
+// The longest edge of the faces that the plane crosses.
+double crossed_max_edge(const TriMesh& m, const Pose& T) {
+  const Vector3d ez = T.linear().col(2), o = T.translation();
+  double h = 0;
+  for (const auto& f : m.faces) {
+    int up = 0;
+    for (int k = 0; k < 3; ++k) up += ez.dot(m.vertices[f[k]] - o) >= 0;
+    if (up == 0 || up == 3) continue;
+    for (int k = 0; k < 3; ++k) h = std::max(h, (m.vertices[f[k]] - m.vertices[f[(k + 1) % 3]]).norm());
+  }
+  return h;
+}
+
+// Compares the mesh section with the exact ellipse. The mesh is inscribed in the quadric (its
+// vertices lie on it), so its section lies inside the ellipse, within a band of width
+// w = g / sin(beta) where g bounds the distance from a face to the surface: a face whose
+// enclosing circle has radius <= h / sqrt(3) (Jung; h its longest edge) lies within
+// (h / sqrt(3))^2 / (2 rho) = h^2 / (6 rho) of a surface whose radii of curvature are >= rho;
+// we take g = h^2 / (4 rho) = twice the edge sagitta h^2 / (8 rho), with h the longest edge of
+// the crossed faces and rho the smallest radius of curvature along the section. Then
+// 0 <= dA <= P w (P <= 2 pi major), the centroid moves by at most P w R / A, the central
+// second moments by at most 3 P w R^2 (R = major), and alpha by 2 |d mu| / (lambda1 - lambda2).
+EllipseErrors compare_with_ellipse(const Section& s, const ExactEllipse& e, double h, double rho) {
+  const auto M = moments::moments_of(s);
+  const auto f = features::features_of(M);
+  const double w = h * h / (4 * rho) / e.min_sin, R = e.major;
+  const double band = 2 * M_PI * e.major * w;
+  EllipseErrors r;
+  EXPECT_GT(M.area(), 0);
+  EXPECT_LE(M.area(), e.area * (1 + 1e-12)) << "an inscribed mesh's section lies inside the exact ellipse";
+  r.area_rel = std::abs(e.area - M.area()) / e.area;
+  r.area_bound_rel = band / e.area;
+  r.centroid = (V2(f.xg, f.yg) - e.centroid).norm();
+  r.centroid_bound = band * R / M.area();
+  const Matrix2d mu{{M.mu[2][0], M.mu[1][1]}, {M.mu[1][1], M.mu[0][2]}};
+  r.mu_rel = (mu - e.mu).cwiseAbs().maxCoeff() / (e.area * R * R);
+  r.mu_bound_rel = 3 * band * R * R / (e.area * R * R);
+  const Eigen::Vector2d lam = Eigen::SelfAdjointEigenSolver<Matrix2d>(e.mu).eigenvalues();
+  const double mu_tol = 3 * band * R * R;
+  if (lam(1) - lam(0) > 10 * mu_tol) {
+    r.alpha_checked = true;
+    const double alpha = 0.5 * std::atan2(2 * e.mu(0, 1), e.mu(0, 0) - e.mu(1, 1));
+    r.alpha = std::abs(features::fold_angle(f.alpha - alpha));
+    r.alpha_bound = 2 * mu_tol / (lam(1) - lam(0));
+  }
+  EXPECT_LE(r.area_rel, r.area_bound_rel);
+  EXPECT_LE(r.centroid, r.centroid_bound);
+  EXPECT_LE(r.mu_rel, r.mu_bound_rel);
+  if (r.alpha_checked) {
+    EXPECT_LE(r.alpha, r.alpha_bound);
+  }
+  return r;
+}
+
+// A random plane through a point well inside the ellipsoid (at most half way to the surface),
+// so that it cuts the surface at an angle bounded away from zero.
+Pose random_plane_in_ellipsoid(std::mt19937& g, const Vector3d& axes) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  Vector3d p;
+  do p = Vector3d(u(g), u(g), u(g));
+  while (p.norm() > 1);
+  return make_pose(random_rotation(g), 0.5 * axes.cwiseProduct(p));
+}
+
+struct Worst {
+  double area = 0, centroid = 0, mu = 0, alpha = 0;
+  double area_ratio = 0, centroid_ratio = 0, mu_ratio = 0, alpha_ratio = 0;  // largest error / bound
+  int alpha_checks = 0;
+};
+
+Worst ellipsoid_errors(const Vector3d& axes, int n, int poses, unsigned seed) {
+  const TriMesh mesh = core::ellipsoid(axes.x(), axes.y(), axes.z(), n);
+  for (const auto& v : mesh.vertices) EXPECT_NEAR(v.cwiseQuotient(axes).squaredNorm(), 1, 1e-12);
+  slicing::PlaneSlicer slicer(mesh);
+  std::mt19937 g(seed);
+  Worst w;
+  for (int i = 0; i < poses; ++i) {
+    const Pose T = random_plane_in_ellipsoid(g, axes);
+    SCOPED_TRACE("pose " + std::to_string(i));
+    const auto e = ellipsoid_section(axes, T);
+    EXPECT_TRUE(e.has_value());
+    if (!e) continue;
+    const Section s = slicer.slice(T);
+    EXPECT_EQ(s.loops.size(), 1u);
+    check_structure(mesh, T, s);
+    const EllipseErrors r = compare_with_ellipse(s, *e, crossed_max_edge(mesh, T), e->min_rho);
+    if (getenv("DBG")) std::printf("A %.4g rel %.3g bound %.3g sin %.3f rho %.3g h %.3g  c %.3g/%.3g mu %.3g/%.3g\n", e->area, r.area_rel, r.area_bound_rel, e->min_sin, e->min_rho, crossed_max_edge(mesh, T), r.centroid, r.centroid_bound, r.mu_rel, r.mu_bound_rel);
+    w.area = std::max(w.area, r.area_rel);
+    w.area_ratio = std::max(w.area_ratio, r.area_rel / r.area_bound_rel);
+    w.centroid = std::max(w.centroid, r.centroid);
+    w.centroid_ratio = std::max(w.centroid_ratio, r.centroid / r.centroid_bound);
+    w.mu = std::max(w.mu, r.mu_rel);
+    w.mu_ratio = std::max(w.mu_ratio, r.mu_rel / r.mu_bound_rel);
+    if (r.alpha_checked) {
+      w.alpha = std::max(w.alpha, r.alpha);
+      w.alpha_ratio = std::max(w.alpha_ratio, r.alpha / r.alpha_bound);
+      ++w.alpha_checks;
+    }
+  }
+  return w;
+}
+
+// Moments scaled for comparison: m_ij relative to |area| * L^(i+j).
+void expect_same_moments(const moments::Moments& a, const moments::Moments& b, double L, double rel) {
+  const double A = std::max(std::abs(a.area()), std::abs(b.area()));
+  for (int i = 0; i <= 3; ++i)
+    for (int j = 0; i + j <= 3; ++j) {
+      EXPECT_NEAR(a.m[i][j], b.m[i][j], rel * A * std::pow(L, i + j)) << "m" << i << j;
+      EXPECT_NEAR(a.mu[i][j], b.mu[i][j], rel * A * std::pow(L, i + j)) << "mu" << i << j;
+    }
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+TEST(Slicing, EllipsoidSectionsMatchTheExactEllipse) {
+  const Vector3d axes(30, 20, 12);
+  const Worst w = ellipsoid_errors(axes, 16, 40, 1);
+  EXPECT_GT(w.alpha_checks, 20);  // most random sections are elongated enough to have an orientation
+  std::printf("ellipsoid n=16: worst area rel %.3g (%.2f of bound), centroid %.3g mm (%.2f), mu rel %.3g (%.2f), alpha %.3g rad (%.2f, %d poses)\n",
+              w.area, w.area_ratio, w.centroid, w.centroid_ratio, w.mu, w.mu_ratio, w.alpha, w.alpha_ratio, w.alpha_checks);
+}
+
+TEST(Slicing, SphereSectionsMatchTheExactCircle) {
+  const double radius = 15;
+  const TriMesh mesh = scaled_sphere(12, radius);
+  slicing::PlaneSlicer slicer(mesh);
+  std::mt19937 g(2);
+  std::uniform_real_distribution<double> u(-1, 1);
+  double worst = 0;
+  for (int i = 0; i < 30; ++i) {
+    const Vector3d o(0.4 * radius * u(g), 0.4 * radius * u(g), 0.4 * radius * u(g));
+    const Pose T = make_pose(random_rotation(g), o);
+    const auto e = ellipsoid_section(Vector3d::Constant(radius), T);
+    ASSERT_TRUE(e.has_value());
+    // The truth for a sphere in plain terms: a disc of radius sqrt(r^2 - d^2) about the foot of
+    // the centre.
+    const double d = T.linear().col(2).dot(-o);
+    EXPECT_NEAR(e->area, M_PI * (radius * radius - d * d), 1e-9 * e->area);
+    EXPECT_NEAR((e->centroid - (T.inverse() * Vector3d::Zero()).head<2>()).norm(), 0, 1e-9);
+    const Section s = slicer.slice(T);
+    ASSERT_EQ(s.loops.size(), 1u);
+    check_structure(mesh, T, s);
+    const EllipseErrors r = compare_with_ellipse(s, *e, crossed_max_edge(mesh, T), radius);
+    EXPECT_NEAR(e->min_rho, radius, 1e-9 * radius);
+    EXPECT_FALSE(r.alpha_checked);  // a circle has no orientation
+    worst = std::max(worst, r.area_rel);
+  }
+  std::printf("sphere n=12: area rel %.3g\n", worst);
+}
+
+TEST(Slicing, ErrorShrinksWithResolution) {
+  // Area error ~ h^2: about four times smaller each time n doubles.
+  const Vector3d axes(25, 18, 14);
+  const Worst w6 = ellipsoid_errors(axes, 6, 15, 3), w12 = ellipsoid_errors(axes, 12, 15, 3), w24 = ellipsoid_errors(axes, 24, 15, 3);
+  std::printf("area rel error n=6: %.3g, n=12: %.3g, n=24: %.3g; centroid %.3g %.3g %.3g mm\n", w6.area, w12.area, w24.area,
+              w6.centroid, w12.centroid, w24.centroid);
+  EXPECT_LT(w12.area, w6.area / 3);
+  EXPECT_LT(w24.area, w12.area / 3);
+  EXPECT_LT(w24.mu, w6.mu / 9);
+  EXPECT_GT(w6.area, 0);
+}
+
+TEST(Slicing, TorusMeridianPlaneThroughVerticesGivesTwoRegularPolygons) {
+  // The plane y = 0 holds the vertex ring of the meridian u = 0 (and, to round-off, u = pi):
+  // the section is two regular n_minor-gons of radius r centred at x = +-R.
+  const double R = 20, r = 6;
+  const int nu = 48, nv = 24;
+  const TriMesh mesh = core::torus(R, r, nu, nv);
+  slicing::PlaneSlicer slicer(mesh);
+  Matrix3d Rm;
+  Rm << Vector3d::UnitX(), Vector3d::UnitZ(), -Vector3d::UnitY();  // plane x = X, y = Z, normal -Y
+  const Pose T = make_pose(Rm, Vector3d::Zero());
+  const Section s = slicer.slice(T);
+  ASSERT_EQ(s.loops.size(), 2u);
+  check_structure(mesh, T, s);
+  const double polygon = nv / 2.0 * r * r * std::sin(2 * M_PI / nv);
+  std::vector<double> xs;
+  for (const auto& l : s.loops) {
+    EXPECT_NEAR(signed_area(l), polygon, 1e-12 * polygon);  // both outer: counter-clockwise
+    const auto M = moments::moments_of(std::span(&l, 1));
+    EXPECT_NEAR(std::abs(M.xg()), R, 1e-12 * R);
+    EXPECT_NEAR(M.yg(), 0, 1e-12 * R);
+    xs.push_back(M.xg());
+  }
+  EXPECT_NEAR(xs[0] + xs[1], 0, 1e-12 * R);
+  EXPECT_NEAR(moments::moments_of(s).area(), 2 * polygon, 1e-12 * polygon);
+}
+
+TEST(Slicing, TorusMeridianPlanesGiveTwoDiscs) {
+  // Any plane through the axis cuts the exact torus in two discs of radius r at distance R;
+  // the surface normal lies in the plane (beta = 90 deg), so the band is g = h^2 / (4 r).
+  const double R = 20, r = 6;
+  const TriMesh mesh = core::torus(R, r, 64, 32);
+  const double h = max_edge(mesh), band = 2 * M_PI * r * h * h / (4 * r);
+  slicing::PlaneSlicer slicer(mesh);
+  double worst = 0;
+  for (double u : {0.03, 0.3, 1.0, 2.2, 4.0}) {
+    const Vector3d radial(std::cos(u), std::sin(u), 0);
+    Matrix3d Rm;
+    Rm << radial, Vector3d::UnitZ(), radial.cross(Vector3d::UnitZ());
+    const Pose T = make_pose(Rm, Vector3d(0, 0, 0.01 * u));  // origin on the axis
+    const Section s = slicer.slice(T);
+    ASSERT_EQ(s.loops.size(), 2u) << u;
+    check_structure(mesh, T, s);
+    for (const auto& l : s.loops) {
+      const auto M = moments::moments_of(std::span(&l, 1));
+      EXPECT_GT(M.area(), 0);
+      EXPECT_NEAR(M.area(), M_PI * r * r, band) << u;
+      EXPECT_NEAR(std::abs(M.xg()), R, band * r / M.area()) << u;
+      EXPECT_NEAR(M.yg(), -0.01 * u, band * r / M.area()) << u;
+      worst = std::max(worst, std::abs(M.area() - M_PI * r * r) / band);
+    }
+  }
+  std::printf("torus meridian discs: area error up to %.2f of the band bound\n", worst);
+}
+
+TEST(Slicing, TorusEquatorThroughVertexRingsGivesExactAnnulus) {
+  // z = 0 holds the vertex rings v = 0 and (to round-off) v = pi: regular n_major-gons of
+  // radius R + r (outer, counter-clockwise) and R - r (hole, clockwise).
+  const double R = 20, r = 6;
+  const int nu = 40, nv = 16;
+  const TriMesh mesh = core::torus(R, r, nu, nv);
+  slicing::PlaneSlicer slicer(mesh);
+  const Pose T = Pose::Identity();
+  const Section s = slicer.slice(T);
+  ASSERT_EQ(s.loops.size(), 2u);
+  check_structure(mesh, T, s);
+  const double k = nu / 2.0 * std::sin(2 * M_PI / nu);
+  std::vector<double> areas = {signed_area(s.loops[0]), signed_area(s.loops[1])};
+  std::sort(areas.begin(), areas.end());
+  EXPECT_NEAR(areas[0], -k * (R - r) * (R - r), 1e-12 * k * R * R);
+  EXPECT_NEAR(areas[1], k * (R + r) * (R + r), 1e-12 * k * R * R);
+  const auto M = moments::moments_of(s);
+  EXPECT_NEAR(M.area(), k * 4 * R * r, 1e-12 * k * R * R);
+  EXPECT_NEAR(M.xg(), 0, 1e-12 * R);
+  EXPECT_NEAR(M.yg(), 0, 1e-12 * R);
+}
+
+TEST(Slicing, TorusHorizontalPlanesGiveTheExactAnnulus) {
+  // z = c: the annulus between radii R -+ w, w = sqrt(r^2 - c^2), area 4 pi R w; the plane
+  // meets the tube at sin(beta) = w / r.
+  const double R = 20, r = 6;
+  const TriMesh mesh = core::torus(R, r, 96, 32);
+  const double h = max_edge(mesh);
+  slicing::PlaneSlicer slicer(mesh);
+  for (double c : {0.37, -1.9, 3.3}) {
+    const double w = std::sqrt(r * r - c * c), gw = h * h / (4 * r) / (w / r);
+    const Pose T = make_pose(Matrix3d::Identity(), Vector3d(0.5, -0.25, c));
+    const Section s = slicer.slice(T);
+    ASSERT_EQ(s.loops.size(), 2u) << c;
+    check_structure(mesh, T, s);
+    std::vector<double> a = {signed_area(s.loops[0]), signed_area(s.loops[1])};
+    std::sort(a.begin(), a.end());
+    EXPECT_NEAR(a[0], -M_PI * (R - w) * (R - w), 2 * M_PI * (R - w) * gw) << "hole, clockwise";
+    EXPECT_NEAR(a[1], M_PI * (R + w) * (R + w), 2 * M_PI * (R + w) * gw) << "outer, counter-clockwise";
+    const auto M = moments::moments_of(s);
+    EXPECT_NEAR(M.area(), 4 * M_PI * R * w, 4 * M_PI * R * gw);
+    EXPECT_NEAR(M.xg(), -0.5, 4 * M_PI * R * gw * (R + r) / M.area());
+    EXPECT_NEAR(M.yg(), 0.25, 4 * M_PI * R * gw * (R + r) / M.area());
+  }
+}
+
+namespace {
+// Area and centroid of a torus section by a tilted plane through the axis region, by rays from
+// the point where the plane meets the axis: along each ray the inside is one interval
+// [rho1, rho2] of F = (sqrt(X^2 + Y^2) - R)^2 + Z^2 - r^2 <= 0, found by bisection; the
+// periodic trapezoidal rule in the angle converges spectrally.
+struct RaySection {
+  double outer, hole;  // signed areas of the outer loop (> 0) and of the hole (< 0)
+  V2 centroid;
+  double min_sin;      // along both boundaries
+};
+
+RaySection torus_section_by_rays(double R, double r, const Pose& T) {
+  const Vector3d ex = T.linear().col(0), ey = T.linear().col(1), ez = T.linear().col(2), o = T.translation();
+  const double z0 = ez.dot(o) / ez.z();
+  const Vector3d P0(0, 0, z0);
+  const V2 q0(ex.dot(P0 - o), ey.dot(P0 - o));
+  auto X = [&](const V2& q) { return Vector3d(o + q.x() * ex + q.y() * ey); };
+  auto F = [&](const Vector3d& x) { return std::pow(std::hypot(x.x(), x.y()) - R, 2) + x.z() * x.z() - r * r; };
+  auto root = [&](const V2& dir, double lo, double hi) {  // F(lo) and F(hi) of opposite signs
+    const bool lo_out = F(X(q0 + lo * dir)) > 0;
+    for (int it = 0; it < 100; ++it) {
+      const double mid = (lo + hi) / 2;
+      ((F(X(q0 + mid * dir)) > 0) == lo_out ? lo : hi) = mid;
+    }
+    return (lo + hi) / 2;
+  };
+  const int N = 2048;
+  RaySection s{0, 0, V2::Zero(), 1};
+  V2 first = V2::Zero();
+  for (int k = 0; k < N; ++k) {
+    const double phi = 2 * M_PI * k / N;
+    const V2 dir(std::cos(phi), std::sin(phi));
+    // Bracket: the ray crosses the tube's inner wall, then its outer wall.
+    double a = 0, b = 0, step = r / 20;
+    bool inside = false;
+    for (double t = step; t < 3 * (R + r); t += step) {
+      const bool in = F(X(q0 + t * dir)) <= 0;
+      if (in && !inside && a == 0) a = t;
+      if (!in && inside) {
+        b = t;
+        break;
+      }
+      inside = in;
+    }
+    EXPECT_GT(a, 0);
+    EXPECT_GT(b, a);
+    const double r1 = root(dir, a - step, a), r2 = root(dir, b - step, b);
+    s.outer += 0.5 * r2 * r2 * 2 * M_PI / N;
+    s.hole -= 0.5 * r1 * r1 * 2 * M_PI / N;
+    first += (r2 * r2 * r2 - r1 * r1 * r1) / 3 * dir * 2 * M_PI / N;
+    for (double rr : {r1, r2}) {
+      const Vector3d x = X(q0 + rr * dir);
+      const double rho = std::hypot(x.x(), x.y());
+      const Vector3d n = Vector3d((rho - R) * x.x() / rho, (rho - R) * x.y() / rho, x.z()).normalized();
+      s.min_sin = std::min(s.min_sin, std::sqrt(1 - n.dot(ez) * n.dot(ez)));
+    }
+  }
+  s.centroid = q0 + first / (s.outer + s.hole);
+  return s;
+}
+}  // namespace
+
+TEST(Slicing, TorusTiltedPlaneGivesAnnulusWithHoleClockwise) {
+  const double R = 20, r = 6;
+  const TriMesh mesh = core::torus(R, r, 96, 32);
+  const double h = max_edge(mesh);
+  slicing::PlaneSlicer slicer(mesh);
+  for (double tilt_deg : {4.0, 10.0}) {
+    const Matrix3d Rm = Eigen::AngleAxisd(tilt_deg * M_PI / 180, Vector3d(1, 2, 0).normalized()).toRotationMatrix();
+    const Pose T = make_pose(Rm, Vector3d(1.5, -0.7, 1.0));
+    const RaySection truth = torus_section_by_rays(R, r, T);
+    const Section s = slicer.slice(T);
+    ASSERT_EQ(s.loops.size(), 2u);
+    check_structure(mesh, T, s);
+    const double gw = h * h / (4 * r) / truth.min_sin;
+    std::vector<double> a = {signed_area(s.loops[0]), signed_area(s.loops[1])};
+    std::sort(a.begin(), a.end());
+    EXPECT_LT(a[0], 0);
+    EXPECT_GT(a[1], 0);
+    // Perimeters: at most those of the circles that hold each boundary (R -+ r over cos tilt).
+    const double p_hole = 2 * M_PI * (R - r) / std::cos(tilt_deg * M_PI / 180) * 1.1, p_outer = 2 * M_PI * (R + r) / std::cos(tilt_deg * M_PI / 180) * 1.1;
+    EXPECT_NEAR(a[0], truth.hole, p_hole * gw) << tilt_deg;
+    EXPECT_NEAR(a[1], truth.outer, p_outer * gw) << tilt_deg;
+    const auto M = moments::moments_of(s);
+    EXPECT_NEAR(M.area(), truth.outer + truth.hole, (p_hole + p_outer) * gw);
+    EXPECT_NEAR((V2(M.xg(), M.yg()) - truth.centroid).norm(), 0, (p_hole + p_outer) * gw * 1.5 * (R + r) / M.area());
+    // The hole lies inside the outer loop.
+    const auto& hole = a[0] == signed_area(s.loops[0]) ? s.loops[0] : s.loops[1];
+    for (const auto& p : hole.points) EXPECT_LT((p - truth.centroid).norm(), R + r);
+    std::printf("tilted torus (%.0f deg): area %.6g, truth %.6g (bound %.3g)\n", tilt_deg, M.area(), truth.outer + truth.hole,
+                (p_hole + p_outer) * gw);
+  }
+}
+
+TEST(Slicing, HollowSphereGivesARing) {
+  const double ro = 20, ri = 10;
+  const Vector3d center(1, -2, 0.5);
+  TriMesh mesh = scaled_sphere(12, ro, center);
+  TriMesh inner = scaled_sphere(8, ri, center);
+  core::flip_faces(inner);
+  core::append(mesh, inner);
+  EXPECT_NEAR(mesh.signed_volume(), 4.0 / 3 * M_PI * (ro * ro * ro - ri * ri * ri), 0.02 * 4.0 / 3 * M_PI * ro * ro * ro);
+  const double go = std::pow(max_edge(scaled_sphere(12, ro)), 2) / (4 * ro), gi = std::pow(max_edge(scaled_sphere(8, ri)), 2) / (4 * ri);
+  slicing::PlaneSlicer slicer(mesh);
+  std::mt19937 g(4);
+  for (int i = 0; i < 10; ++i) {
+    const double d = 0.5 * ri * i / 10;  // distance of the plane from the centre
+    const Matrix3d Rm = random_rotation(g);
+    const Pose T = make_pose(Rm, center + d * Rm.col(2) + 3.0 * Rm.col(0));
+    const Section s = slicer.slice(T);
+    ASSERT_EQ(s.loops.size(), 2u);
+    check_structure(mesh, T, s);
+    const double Ro = std::sqrt(ro * ro - d * d), Ri = std::sqrt(ri * ri - d * d);
+    const double wo = go / (Ro / ro), wi = gi / (Ri / ri);  // sin(beta) = R' / r on a sphere
+    std::vector<double> a = {signed_area(s.loops[0]), signed_area(s.loops[1])};
+    std::sort(a.begin(), a.end());
+    // Both spheres are inscribed: each polygon is inside its circle.
+    EXPECT_LE(-a[0], M_PI * Ri * Ri);
+    EXPECT_GE(-a[0], M_PI * Ri * Ri - 2 * M_PI * Ri * wi);
+    EXPECT_LE(a[1], M_PI * Ro * Ro);
+    EXPECT_GE(a[1], M_PI * Ro * Ro - 2 * M_PI * Ro * wo);
+    const auto M = moments::moments_of(s);
+    const double band = 2 * M_PI * (Ro * wo + Ri * wi);
+    EXPECT_NEAR(M.area(), M_PI * (Ro * Ro - Ri * Ri), band);
+    const V2 c = (T.inverse() * center).head<2>();
+    EXPECT_NEAR((V2(M.xg(), M.yg()) - c).norm(), 0, band * Ro / M.area());
+  }
+}
+
+TEST(Slicing, PlanesThroughVerticesOfAnOctahedron) {
+  // |x| + |y| + |z| <= s: z = t cuts the square |x| + |y| <= s - |t| (area 2 (s - |t|)^2,
+  // mu20 = mu02 = (s - |t|)^4 / 3); the plane x = y cuts |a| sqrt(2) + |z| <= s (area sqrt(2) s^2).
+  // These planes hold vertices and whole edges of the mesh; the flat subdivision adds more.
+  const double s = 10;
+  for (const TriMesh& mesh : {octahedron(s), subdivide(octahedron(s)), subdivide(subdivide(octahedron(s)))}) {
+    slicing::PlaneSlicer slicer(mesh);
+    slicing::CgalReferenceSlicer cgal(mesh);
+    for (double t : {0.0, s / 2, -s / 4, s / 8 * 3}) {
+      SCOPED_TRACE("faces " + std::to_string(mesh.faces.size()) + ", z = " + std::to_string(t));
+      const Pose T = make_pose(Matrix3d::Identity(), Vector3d(0, 0, t));
+      const Section sec = slicer.slice(T);
+      ASSERT_EQ(sec.loops.size(), 1u);
+      check_structure(mesh, T, sec);
+      const auto M = moments::moments_of(sec);
+      const double e = s - std::abs(t);
+      EXPECT_NEAR(M.area(), 2 * e * e, 1e-12 * s * s);
+      EXPECT_NEAR(M.xg(), 0, 1e-12 * s);
+      EXPECT_NEAR(M.yg(), 0, 1e-12 * s);
+      EXPECT_NEAR(M.mu[2][0], std::pow(e, 4) / 3, 1e-12 * std::pow(s, 4));
+      EXPECT_NEAR(M.mu[0][2], std::pow(e, 4) / 3, 1e-12 * std::pow(s, 4));
+      EXPECT_NEAR(M.mu[1][1], 0, 1e-12 * std::pow(s, 4));
+      const Section ref = cgal.slice(T);
+      ASSERT_EQ(ref.loops.size(), 1u);
+      expect_same_moments(M, moments::moments_of(ref), s, 1e-12);
+    }
+    // The plane x = y through the vertices (0, 0, +-s) and the midpoints of edges.
+    Matrix3d Rm;
+    Rm << Vector3d(1, 1, 0).normalized(), Vector3d::UnitZ(), Vector3d(1, -1, 0).normalized();
+    const Pose T = make_pose(Rm, Vector3d::Zero());
+    const Section sec = slicer.slice(T);
+    ASSERT_EQ(sec.loops.size(), 1u);
+    check_structure(mesh, T, sec);
+    EXPECT_NEAR(moments::moments_of(sec).area(), std::sqrt(2.0) * s * s, 1e-12 * s * s);
+    // A plane through the top vertex only touches the solid: nothing, or loops of zero area.
+    const Section top = slicer.slice(make_pose(Matrix3d::Identity(), Vector3d(0, 0, s)));
+    EXPECT_NEAR(moments::moments_of(top).area(), 0, 1e-20 * s * s);
+  }
+}
+
+TEST(Slicing, GeodesicSphereCutThroughItsEquatorVertices) {
+  // The icosahedron's corners (+-1, +-phi, 0) and the grid points between (p, 0, -1) and
+  // (p, 0, 1) lie exactly on z = 0 (and the like on x = 0, y = 0). The section there must be
+  // one closed loop whose area is the limit of the areas just above and below.
+  const double radius = 12;
+  const TriMesh mesh = scaled_sphere(8, radius);
+  int on_plane = 0;
+  for (const auto& v : mesh.vertices) on_plane += v.z() == 0;
+  ASSERT_GE(on_plane, 8) << "the test needs vertices exactly on the plane";
+  slicing::PlaneSlicer slicer(mesh);
+  slicing::CgalReferenceSlicer cgal(mesh);
+  for (int axis = 0; axis < 3; ++axis) {
+    SCOPED_TRACE("axis " + std::to_string(axis));
+    const Matrix3d Rm = frame_with_normal(Vector3d::Unit(axis));
+    const Pose T = make_pose(Rm, Vector3d::Zero());
+    const Section s = slicer.slice(T);
+    ASSERT_EQ(s.loops.size(), 1u);
+    check_structure(mesh, T, s);
+    const auto M = moments::moments_of(s);
+    const double eps = 1e-9 * radius;
+    const double above = moments::moments_of(slicer.slice(make_pose(Rm, eps * Rm.col(2)))).area();
+    const double below = moments::moments_of(slicer.slice(make_pose(Rm, -eps * Rm.col(2)))).area();
+    // dA/dd is 2 pi d on the sphere (zero at the equator) plus the polyhedron's kinks, O(P).
+    EXPECT_NEAR(M.area(), above, 2 * M_PI * radius * eps * 10);
+    EXPECT_NEAR(M.area(), below, 2 * M_PI * radius * eps * 10);
+    EXPECT_GT(M.area(), 0.97 * M_PI * radius * radius);
+    EXPECT_LE(M.area(), M_PI * radius * radius);
+    EXPECT_NEAR(M.xg(), 0, 1e-9 * radius);  // the mesh is symmetric about the plane's axes
+    EXPECT_NEAR(M.yg(), 0, 1e-9 * radius);
+    const Section ref = cgal.slice(T);
+    ASSERT_EQ(ref.loops.size(), 1u);
+    expect_same_moments(M, moments::moments_of(ref), radius, 1e-9);
+  }
+}
+
+TEST(Slicing, PlaneThatMissesGivesEmptySection) {
+  const TriMesh mesh = scaled_sphere(6, 10);
+  slicing::PlaneSlicer slicer(mesh);
+  std::mt19937 g(6);
+  for (int i = 0; i < 20; ++i) {
+    const Matrix3d Rm = random_rotation(g);
+    // Just outside the circumscribed sphere (the vertices are at distance 10 exactly).
+    const Section s = slicer.slice(make_pose(Rm, (10 * (1 + 1e-9) + i) * Rm.col(2) + 5 * Rm.col(0)));
+    EXPECT_TRUE(s.empty());
+    EXPECT_EQ(s.num_segments(), 0u);
+  }
+  // The section buffer is reused: a miss after a hit empties it.
+  Section s = slicer.slice(Pose::Identity());
+  EXPECT_FALSE(s.empty());
+  slicer.slice(make_pose(Matrix3d::Identity(), Vector3d(0, 0, 11)), s);
+  EXPECT_TRUE(s.empty());
+}
+
+TEST(Slicing, AgreesWithCgalAtRandomPoses) {
+  struct Case {
+    const char* name;
+    TriMesh mesh;
+  };
+  std::vector<Case> cases;
+  cases.push_back({"ellipsoid", core::ellipsoid(30, 20, 12, 16)});
+  cases.push_back({"torus", core::torus(20, 6, 64, 24)});
+  cases.push_back({"blob", core::blob(20, 0.35, 16)});
+  std::mt19937 g(8);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (const auto& c : cases) {
+    slicing::PlaneSlicer slicer(c.mesh);
+    slicing::CgalReferenceSlicer cgal(c.mesh);
+    const Vector3d lo = c.mesh.bbox_min(), hi = c.mesh.bbox_max(), mid = (lo + hi) / 2, half = (hi - lo) / 2;
+    const double L = 2 * half.norm();
+    int cut = 0, multi = 0;
+    for (int i = 0; i < 100; ++i) {
+      SCOPED_TRACE(std::string(c.name) + " pose " + std::to_string(i));
+      const Pose T = make_pose(random_rotation(g), mid + 0.7 * half.cwiseProduct(Vector3d(u(g), u(g), u(g))));
+      const Section a = slicer.slice(T), b = cgal.slice(T);
+      ASSERT_EQ(a.loops.size(), b.loops.size());
+      if (a.empty()) continue;
+      ++cut;
+      multi += a.loops.size() > 1;
+      if (i % 10 == 0) check_structure(c.mesh, T, a);
+      expect_same_moments(moments::moments_of(a), moments::moments_of(b), L, 1e-9);
+      // Loop by loop: the same signed areas (CGAL orients by nesting, we by the face normals).
+      std::vector<double> sa, sb;
+      for (const auto& l : a.loops) sa.push_back(signed_area(l));
+      for (const auto& l : b.loops) sb.push_back(signed_area(l));
+      std::sort(sa.begin(), sa.end());
+      std::sort(sb.begin(), sb.end());
+      for (std::size_t k = 0; k < sa.size(); ++k) EXPECT_NEAR(sa[k], sb[k], 1e-9 * L * L);
+    }
+    EXPECT_GT(cut, 60) << c.name;
+    if (std::string(c.name) == "torus") {
+      EXPECT_GT(multi, 10) << "the torus poses should include several-loop sections";
+    }
+  }
+}
+
+TEST(Slicing, CopiesSliceIndependently) {
+  const TriMesh mesh = core::blob(20, 0.3, 10);
+  slicing::PlaneSlicer a(mesh);
+  slicing::PlaneSlicer b = a;
+  std::mt19937 g(10);
+  for (int i = 0; i < 20; ++i) {
+    const Pose T = make_pose(random_rotation(g), Vector3d(0.1 * i, -0.2 * i, 0.05 * i));
+    const Section sa = a.slice(T), sb = b.slice(T);
+    ASSERT_EQ(sa.loops.size(), sb.loops.size());
+    const auto Ma = moments::moments_of(sa), Mb = moments::moments_of(sb);
+    EXPECT_EQ(Ma.m[0][0], Mb.m[0][0]);
+    EXPECT_EQ(Ma.m[1][0], Mb.m[1][0]);
+    check_structure(mesh, T, sa);
+  }
+}
+
+TEST(Slicing, RejectsOpenMesh) {
+  TriMesh mesh = scaled_sphere(4, 10);
+  mesh.faces.pop_back();
+  EXPECT_THROW(slicing::PlaneSlicer{mesh}, std::invalid_argument);
+  TriMesh flipped = scaled_sphere(4, 10);
+  std::swap(flipped.faces[0][1], flipped.faces[0][2]);  // one face against its neighbours
+  EXPECT_THROW(slicing::PlaneSlicer{flipped}, std::invalid_argument);
+}

@@ -30,3 +30,9 @@ target_link_libraries(usvs_cgal_reference PUBLIC usvs_core PRIVATE CGAL::CGAL)
 
 usvs_stage(servo servo/control_law.cpp servo/servo_loop.cpp)
 target_link_libraries(usvs_servo PUBLIC usvs_features)
+
+usvs_stage(imaging imaging/probe_images.cpp)
+target_link_libraries(usvs_imaging PUBLIC usvs_core PRIVATE ${OpenCV_LIBS})
+
+usvs_stage(registration registration/registration.cpp)
+target_link_libraries(usvs_registration PUBLIC usvs_servo)

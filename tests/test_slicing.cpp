@@ -51,11 +51,19 @@ Matrix3d frame_with_normal(const Vector3d& normal) {
   return R;
 }
 
-double max_edge(const TriMesh& m) {
-  double h = 0;
+// The largest distance from a torus mesh to the exact torus (distance to the surface:
+// |sqrt((rho - R)^2 + z^2) - r|), sampled on a barycentric grid over every face, times 1.1 for
+// what the grid misses between its points.
+double torus_gap(const TriMesh& m, double R, double r) {
+  double g = 0;
+  const int k = 8;
   for (const auto& f : m.faces)
-    for (int k = 0; k < 3; ++k) h = std::max(h, (m.vertices[f[k]] - m.vertices[f[(k + 1) % 3]]).norm());
-  return h;
+    for (int i = 0; i <= k; ++i)
+      for (int j = 0; i + j <= k; ++j) {
+        const Vector3d x = (double(k - i - j) * m.vertices[f[0]] + double(i) * m.vertices[f[1]] + double(j) * m.vertices[f[2]]) / k;
+        g = std::max(g, std::abs(std::hypot(std::hypot(x.x(), x.y()) - R, x.z()) - r));
+      }
+  return 1.1 * g;
 }
 
 TriMesh scaled_sphere(int n, double radius, const Vector3d& center = Vector3d::Zero()) {
@@ -68,6 +76,14 @@ TriMesh octahedron(double s) {
   TriMesh m;
   m.vertices = {{s, 0, 0}, {-s, 0, 0}, {0, s, 0}, {0, -s, 0}, {0, 0, s}, {0, 0, -s}};
   m.faces = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+  return m;
+}
+
+TriMesh cube(double s) {
+  TriMesh m;
+  m.vertices = {{0, 0, 0}, {s, 0, 0}, {s, s, 0}, {0, s, 0}, {0, 0, s}, {s, 0, s}, {s, s, s}, {0, s, s}};
+  m.faces = {{0, 2, 1}, {0, 3, 2}, {4, 5, 6}, {4, 6, 7}, {0, 1, 5}, {0, 5, 4},
+             {3, 7, 6}, {3, 6, 2}, {0, 4, 7}, {0, 7, 3}, {1, 2, 6}, {1, 6, 5}};
   return m;
 }
 
@@ -196,14 +212,12 @@ struct ExactEllipse {
   V2 centroid;
   Matrix2d mu;          // mu20 mu11; mu11 mu02
   double major, minor;  // semi-axes
-  double min_sin;       // smallest sine of the angle between plane and surface along the curve
-  double min_rho;       // smallest radius of curvature of the surface along the curve
 };
 
 std::optional<ExactEllipse> ellipsoid_section(const Vector3d& axes, const Pose& T) {
   const Matrix3d A = axes.cwiseInverse().cwiseAbs2().asDiagonal();
   const Eigen::Matrix<double, 3, 2> E = T.linear().leftCols<2>();
-  const Vector3d o = T.translation(), ez = T.linear().col(2);
+  const Vector3d o = T.translation();
   const Matrix2d Q = E.transpose() * A * E;
   const V2 beta = E.transpose() * A * o;
   const Matrix2d Qi = Q.inverse();
@@ -216,88 +230,67 @@ std::optional<ExactEllipse> ellipsoid_section(const Vector3d& axes, const Pose& 
   const Eigen::SelfAdjointEigenSolver<Matrix2d> es(Q / k);
   e.major = 1 / std::sqrt(es.eigenvalues()(0));
   e.minor = 1 / std::sqrt(es.eigenvalues()(1));
-  e.min_sin = 1;
-  e.min_rho = 1e300;
-  for (int i = 0; i < 720; ++i) {
-    const double t = 2 * M_PI * i / 720;
-    const V2 p = e.centroid + es.eigenvectors() * V2(e.major * std::cos(t), e.minor * std::sin(t));
-    const Vector3d x = o + E * p, n = (A * x).normalized();
-    EXPECT_NEAR(x.dot(A * x), 1, 1e-9);  // the truth itself is on the quadric
-    e.min_sin = std::min(e.min_sin, std::sqrt(std::max(0.0, 1 - n.dot(ez) * n.dot(ez))));
-    // Normal curvature of x^T A x = 1 along a tangent t: t^T A t / |A x|; the largest over t
-    // is the top eigenvalue of A restricted to the tangent plane.
-    Eigen::Matrix<double, 3, 2> Tb;
-    Tb << n.unitOrthogonal(), n.cross(n.unitOrthogonal());
-    const double kmax = Eigen::SelfAdjointEigenSolver<Matrix2d>(Tb.transpose() * A * Tb).eigenvalues()(1) / (A * x).norm();
-    e.min_rho = std::min(e.min_rho, 1 / kmax);
+  for (int i = 0; i < 64; ++i) {  // the truth itself: boundary points on the quadric
+    const double t = 2 * M_PI * i / 64;
+    const Vector3d x = o + E * (e.centroid + es.eigenvectors() * V2(e.major * std::cos(t), e.minor * std::sin(t)));
+    EXPECT_NEAR(x.dot(A * x), 1, 1e-9);
   }
   return e;
 }
 
+// The inradius about the origin of a mesh whose vertices lie on the unit sphere: every point x
+// of face f has |x| >= the distance d_f of f's plane from the origin, so the ball of radius
+// min_f d_f lies inside the solid.
+double unit_inradius(const TriMesh& unit) {
+  double r = 1;
+  for (std::size_t f = 0; f < unit.faces.size(); ++f)
+    r = std::min(r, std::abs(unit.face_normal(f).dot(unit.vertices[unit.faces[f][0]])));
+  return r;
+}
+
+// The ellipsoid mesh is the image of a unit-sphere mesh under L = diag(a, b, c): the solid lies
+// between r_in E and E (r_in the sphere mesh's inradius), so its section by any plane lies between
+// the two exact ellipses, and with D the part of the outer ellipse the polygon misses:
+//   A(r_in E) <= A <= A(E);  |dc| <= |D| R / A;  |d mu_ij| <= |D| R^2 + A |dc|^2;
+//   |d alpha| <= asin(|dMu|_F / (lambda1 - lambda2)) roughly doubled (Davis-Kahan),
+// with R = the outer ellipse's major semi-axis and |D| = A(E) - A. Exact, no fudge factor.
 struct EllipseErrors {
-  double area_rel = 0, area_bound_rel = 0;  // |dA| / A and its bound
+  double area_rel = 0, band_rel = 0;        // (A(E) - A) / A(E) and (A(E) - A(r_in E)) / A(E)
   double centroid = 0, centroid_bound = 0;  // mm
-  double mu_rel = 0, mu_bound_rel = 0;      // max |d mu| / (A R^2)
-  double alpha = 0, alpha_bound = 0;        // rad (only where the ellipse is not near a circle)
+  double mu = 0, mu_bound = 0;              // max |d mu_ij|
+  double alpha = 0, alpha_bound = 0;        // rad, where the ellipse is elongated enough
   bool alpha_checked = false;
 };
 
-// The longest edge of the faces that the plane crosses.
-double crossed_max_edge(const TriMesh& m, const Pose& T) {
-  const Vector3d ez = T.linear().col(2), o = T.translation();
-  double h = 0;
-  for (const auto& f : m.faces) {
-    int up = 0;
-    for (int k = 0; k < 3; ++k) up += ez.dot(m.vertices[f[k]] - o) >= 0;
-    if (up == 0 || up == 3) continue;
-    for (int k = 0; k < 3; ++k) h = std::max(h, (m.vertices[f[k]] - m.vertices[f[(k + 1) % 3]]).norm());
-  }
-  return h;
-}
-
-// Compares the mesh section with the exact ellipse. The mesh is inscribed in the quadric (its
-// vertices lie on it), so its section lies inside the ellipse, within a band of width
-// w = g / sin(beta) where g bounds the distance from a face to the surface: a face whose
-// enclosing circle has radius <= h / sqrt(3) (Jung; h its longest edge) lies within
-// (h / sqrt(3))^2 / (2 rho) = h^2 / (6 rho) of a surface whose radii of curvature are >= rho;
-// we take g = h^2 / (4 rho) = twice the edge sagitta h^2 / (8 rho), with h the longest edge of
-// the crossed faces and rho the smallest radius of curvature along the section. Then
-// 0 <= dA <= P w (P <= 2 pi major), the centroid moves by at most P w R / A, the central
-// second moments by at most 3 P w R^2 (R = major), and alpha by 2 |d mu| / (lambda1 - lambda2).
-EllipseErrors compare_with_ellipse(const Section& s, const ExactEllipse& e, double h, double rho) {
+EllipseErrors compare_with_ellipse(const Section& s, const ExactEllipse& outer, const ExactEllipse& inner) {
   const auto M = moments::moments_of(s);
   const auto f = features::features_of(M);
-  const double w = h * h / (4 * rho) / e.min_sin, R = e.major;
-  const double band = 2 * M_PI * e.major * w;
   EllipseErrors r;
-  EXPECT_GT(M.area(), 0);
-  EXPECT_LE(M.area(), e.area * (1 + 1e-12)) << "an inscribed mesh's section lies inside the exact ellipse";
-  r.area_rel = std::abs(e.area - M.area()) / e.area;
-  r.area_bound_rel = band / e.area;
-  r.centroid = (V2(f.xg, f.yg) - e.centroid).norm();
-  r.centroid_bound = band * R / M.area();
+  EXPECT_LE(M.area(), outer.area * (1 + 1e-12)) << "the section lies inside the exact ellipse";
+  EXPECT_GE(M.area(), inner.area * (1 - 1e-12)) << "the section holds the inner ellipse";
+  r.area_rel = (outer.area - M.area()) / outer.area;
+  r.band_rel = (outer.area - inner.area) / outer.area;
+  const double D = std::max(0.0, outer.area - M.area()), R = outer.major;
+  r.centroid = (V2(f.xg, f.yg) - outer.centroid).norm();
+  r.centroid_bound = D * R / M.area() * (1 + 1e-9) + 1e-12 * R;
   const Matrix2d mu{{M.mu[2][0], M.mu[1][1]}, {M.mu[1][1], M.mu[0][2]}};
-  r.mu_rel = (mu - e.mu).cwiseAbs().maxCoeff() / (e.area * R * R);
-  r.mu_bound_rel = 3 * band * R * R / (e.area * R * R);
-  const Eigen::Vector2d lam = Eigen::SelfAdjointEigenSolver<Matrix2d>(e.mu).eigenvalues();
-  const double mu_tol = 3 * band * R * R;
-  if (lam(1) - lam(0) > 10 * mu_tol) {
-    r.alpha_checked = true;
-    const double alpha = 0.5 * std::atan2(2 * e.mu(0, 1), e.mu(0, 0) - e.mu(1, 1));
-    r.alpha = std::abs(features::fold_angle(f.alpha - alpha));
-    r.alpha_bound = 2 * mu_tol / (lam(1) - lam(0));
-  }
-  EXPECT_LE(r.area_rel, r.area_bound_rel);
+  r.mu = (mu - outer.mu).cwiseAbs().maxCoeff();
+  r.mu_bound = (D * R * R + M.area() * r.centroid_bound * r.centroid_bound) * (1 + 1e-9) + 1e-12 * outer.area * R * R;
   EXPECT_LE(r.centroid, r.centroid_bound);
-  EXPECT_LE(r.mu_rel, r.mu_bound_rel);
-  if (r.alpha_checked) {
+  EXPECT_LE(r.mu, r.mu_bound);
+  const Eigen::Vector2d lam = Eigen::SelfAdjointEigenSolver<Matrix2d>(outer.mu).eigenvalues();
+  const double ratio = 2 * r.mu_bound / (lam(1) - lam(0));  // |dMu|_F <= 2 max |d mu_ij|
+  if (ratio < 0.5) {
+    r.alpha_checked = true;
+    const double alpha = 0.5 * std::atan2(2 * outer.mu(0, 1), outer.mu(0, 0) - outer.mu(1, 1));
+    r.alpha = std::abs(features::fold_angle(f.alpha - alpha));
+    r.alpha_bound = 2 * std::asin(ratio);
     EXPECT_LE(r.alpha, r.alpha_bound);
   }
   return r;
 }
 
-// A random plane through a point well inside the ellipsoid (at most half way to the surface),
-// so that it cuts the surface at an angle bounded away from zero.
+// A random plane through a point well inside the ellipsoid (at most half way to the surface).
 Pose random_plane_in_ellipsoid(std::mt19937& g, const Vector3d& axes) {
   std::uniform_real_distribution<double> u(-1, 1);
   Vector3d p;
@@ -307,34 +300,39 @@ Pose random_plane_in_ellipsoid(std::mt19937& g, const Vector3d& axes) {
 }
 
 struct Worst {
-  double area = 0, centroid = 0, mu = 0, alpha = 0;
+  double area = 0, band = 0, centroid = 0, mu_rel = 0, alpha = 0;
   double area_ratio = 0, centroid_ratio = 0, mu_ratio = 0, alpha_ratio = 0;  // largest error / bound
   int alpha_checks = 0;
 };
 
 Worst ellipsoid_errors(const Vector3d& axes, int n, int poses, unsigned seed) {
   const TriMesh mesh = core::ellipsoid(axes.x(), axes.y(), axes.z(), n);
-  for (const auto& v : mesh.vertices) EXPECT_NEAR(v.cwiseQuotient(axes).squaredNorm(), 1, 1e-12);
+  TriMesh unit = mesh;  // the sphere mesh it is the image of
+  for (auto& v : unit.vertices) {
+    v = v.cwiseQuotient(axes);
+    EXPECT_NEAR(v.squaredNorm(), 1, 1e-12);  // vertices on the ellipsoid
+  }
+  const double r_in = unit_inradius(unit);
   slicing::PlaneSlicer slicer(mesh);
   std::mt19937 g(seed);
   Worst w;
   for (int i = 0; i < poses; ++i) {
     const Pose T = random_plane_in_ellipsoid(g, axes);
     SCOPED_TRACE("pose " + std::to_string(i));
-    const auto e = ellipsoid_section(axes, T);
-    EXPECT_TRUE(e.has_value());
-    if (!e) continue;
+    const auto e = ellipsoid_section(axes, T), ei = ellipsoid_section(r_in * axes, T);
+    EXPECT_TRUE(e && ei);
+    if (!e || !ei) continue;
     const Section s = slicer.slice(T);
     EXPECT_EQ(s.loops.size(), 1u);
     check_structure(mesh, T, s);
-    const EllipseErrors r = compare_with_ellipse(s, *e, crossed_max_edge(mesh, T), e->min_rho);
-    if (getenv("DBG")) std::printf("A %.4g rel %.3g bound %.3g sin %.3f rho %.3g h %.3g  c %.3g/%.3g mu %.3g/%.3g\n", e->area, r.area_rel, r.area_bound_rel, e->min_sin, e->min_rho, crossed_max_edge(mesh, T), r.centroid, r.centroid_bound, r.mu_rel, r.mu_bound_rel);
+    const EllipseErrors r = compare_with_ellipse(s, *e, *ei);
     w.area = std::max(w.area, r.area_rel);
-    w.area_ratio = std::max(w.area_ratio, r.area_rel / r.area_bound_rel);
+    w.band = std::max(w.band, r.band_rel);
+    w.area_ratio = std::max(w.area_ratio, r.area_rel / r.band_rel);
     w.centroid = std::max(w.centroid, r.centroid);
     w.centroid_ratio = std::max(w.centroid_ratio, r.centroid / r.centroid_bound);
-    w.mu = std::max(w.mu, r.mu_rel);
-    w.mu_ratio = std::max(w.mu_ratio, r.mu_rel / r.mu_bound_rel);
+    w.mu_rel = std::max(w.mu_rel, r.mu / (e->area * e->major * e->major));
+    w.mu_ratio = std::max(w.mu_ratio, r.mu / r.mu_bound);
     if (r.alpha_checked) {
       w.alpha = std::max(w.alpha, r.alpha);
       w.alpha_ratio = std::max(w.alpha_ratio, r.alpha / r.alpha_bound);
@@ -342,6 +340,13 @@ Worst ellipsoid_errors(const Vector3d& axes, int n, int poses, unsigned seed) {
     }
   }
   return w;
+}
+
+void print(const char* what, const Worst& w) {
+  std::printf("%s: worst area deficit %.3g rel (band %.3g, %.2f of it), centroid %.3g mm (%.2f of bound), mu %.3g rel (%.2f), "
+              "alpha %.3g rad (%.2f, %d poses)\n",
+              what, w.area, w.band, w.area_ratio, w.centroid, w.centroid_ratio, w.mu_rel, w.mu_ratio, w.alpha, w.alpha_ratio,
+              w.alpha_checks);
 }
 
 // Moments scaled for comparison: m_ij relative to |area| * L^(i+j).
@@ -362,22 +367,22 @@ TEST(Slicing, EllipsoidSectionsMatchTheExactEllipse) {
   const Vector3d axes(30, 20, 12);
   const Worst w = ellipsoid_errors(axes, 16, 40, 1);
   EXPECT_GT(w.alpha_checks, 20);  // most random sections are elongated enough to have an orientation
-  std::printf("ellipsoid n=16: worst area rel %.3g (%.2f of bound), centroid %.3g mm (%.2f), mu rel %.3g (%.2f), alpha %.3g rad (%.2f, %d poses)\n",
-              w.area, w.area_ratio, w.centroid, w.centroid_ratio, w.mu, w.mu_ratio, w.alpha, w.alpha_ratio, w.alpha_checks);
+  print("ellipsoid n=16", w);
 }
 
 TEST(Slicing, SphereSectionsMatchTheExactCircle) {
   const double radius = 15;
   const TriMesh mesh = scaled_sphere(12, radius);
+  const double r_in = unit_inradius(core::geodesic_sphere(12));
   slicing::PlaneSlicer slicer(mesh);
   std::mt19937 g(2);
   std::uniform_real_distribution<double> u(-1, 1);
-  double worst = 0;
+  double worst = 0, band = 0;
   for (int i = 0; i < 30; ++i) {
     const Vector3d o(0.4 * radius * u(g), 0.4 * radius * u(g), 0.4 * radius * u(g));
     const Pose T = make_pose(random_rotation(g), o);
-    const auto e = ellipsoid_section(Vector3d::Constant(radius), T);
-    ASSERT_TRUE(e.has_value());
+    const auto e = ellipsoid_section(Vector3d::Constant(radius), T), ei = ellipsoid_section(Vector3d::Constant(r_in * radius), T);
+    ASSERT_TRUE(e && ei);
     // The truth for a sphere in plain terms: a disc of radius sqrt(r^2 - d^2) about the foot of
     // the centre.
     const double d = T.linear().col(2).dot(-o);
@@ -386,23 +391,24 @@ TEST(Slicing, SphereSectionsMatchTheExactCircle) {
     const Section s = slicer.slice(T);
     ASSERT_EQ(s.loops.size(), 1u);
     check_structure(mesh, T, s);
-    const EllipseErrors r = compare_with_ellipse(s, *e, crossed_max_edge(mesh, T), radius);
-    EXPECT_NEAR(e->min_rho, radius, 1e-9 * radius);
+    const EllipseErrors r = compare_with_ellipse(s, *e, *ei);
     EXPECT_FALSE(r.alpha_checked);  // a circle has no orientation
     worst = std::max(worst, r.area_rel);
+    band = std::max(band, r.band_rel);
   }
-  std::printf("sphere n=12: area rel %.3g\n", worst);
+  std::printf("sphere n=12: worst area deficit %.3g rel (band %.3g)\n", worst, band);
 }
 
 TEST(Slicing, ErrorShrinksWithResolution) {
   // Area error ~ h^2: about four times smaller each time n doubles.
   const Vector3d axes(25, 18, 14);
   const Worst w6 = ellipsoid_errors(axes, 6, 15, 3), w12 = ellipsoid_errors(axes, 12, 15, 3), w24 = ellipsoid_errors(axes, 24, 15, 3);
-  std::printf("area rel error n=6: %.3g, n=12: %.3g, n=24: %.3g; centroid %.3g %.3g %.3g mm\n", w6.area, w12.area, w24.area,
-              w6.centroid, w12.centroid, w24.centroid);
+  print("ellipsoid n=6", w6);
+  print("ellipsoid n=12", w12);
+  print("ellipsoid n=24", w24);
   EXPECT_LT(w12.area, w6.area / 3);
   EXPECT_LT(w24.area, w12.area / 3);
-  EXPECT_LT(w24.mu, w6.mu / 9);
+  EXPECT_LT(w24.mu_rel, w6.mu_rel / 9);
   EXPECT_GT(w6.area, 0);
 }
 
@@ -434,10 +440,11 @@ TEST(Slicing, TorusMeridianPlaneThroughVerticesGivesTwoRegularPolygons) {
 
 TEST(Slicing, TorusMeridianPlanesGiveTwoDiscs) {
   // Any plane through the axis cuts the exact torus in two discs of radius r at distance R;
-  // the surface normal lies in the plane (beta = 90 deg), so the band is g = h^2 / (4 r).
+  // the surface normal lies in the plane (beta = 90 deg), so the section's boundary is within
+  // the mesh's distance g from the surface of the circle's: |dA| <= 2 pi r g.
   const double R = 20, r = 6;
   const TriMesh mesh = core::torus(R, r, 64, 32);
-  const double h = max_edge(mesh), band = 2 * M_PI * r * h * h / (4 * r);
+  const double band = 2 * M_PI * r * torus_gap(mesh, R, r);
   slicing::PlaneSlicer slicer(mesh);
   double worst = 0;
   for (double u : {0.03, 0.3, 1.0, 2.2, 4.0}) {
@@ -484,13 +491,14 @@ TEST(Slicing, TorusEquatorThroughVertexRingsGivesExactAnnulus) {
 
 TEST(Slicing, TorusHorizontalPlanesGiveTheExactAnnulus) {
   // z = c: the annulus between radii R -+ w, w = sqrt(r^2 - c^2), area 4 pi R w; the plane
-  // meets the tube at sin(beta) = w / r.
+  // meets the tube at sin(beta) = w / r, so the boundaries are within g r / w of the circles.
   const double R = 20, r = 6;
   const TriMesh mesh = core::torus(R, r, 96, 32);
-  const double h = max_edge(mesh);
+  const double g = torus_gap(mesh, R, r);
   slicing::PlaneSlicer slicer(mesh);
+  double worst = 0;
   for (double c : {0.37, -1.9, 3.3}) {
-    const double w = std::sqrt(r * r - c * c), gw = h * h / (4 * r) / (w / r);
+    const double w = std::sqrt(r * r - c * c), gw = g / (w / r);
     const Pose T = make_pose(Matrix3d::Identity(), Vector3d(0.5, -0.25, c));
     const Section s = slicer.slice(T);
     ASSERT_EQ(s.loops.size(), 2u) << c;
@@ -503,7 +511,9 @@ TEST(Slicing, TorusHorizontalPlanesGiveTheExactAnnulus) {
     EXPECT_NEAR(M.area(), 4 * M_PI * R * w, 4 * M_PI * R * gw);
     EXPECT_NEAR(M.xg(), -0.5, 4 * M_PI * R * gw * (R + r) / M.area());
     EXPECT_NEAR(M.yg(), 0.25, 4 * M_PI * R * gw * (R + r) / M.area());
+    worst = std::max(worst, std::abs(M.area() - 4 * M_PI * R * w) / (4 * M_PI * R * gw));
   }
+  std::printf("torus horizontal annuli: area error up to %.2f of the band bound (gap %.3g mm)\n", worst, g);
 }
 
 namespace {
@@ -571,16 +581,22 @@ RaySection torus_section_by_rays(double R, double r, const Pose& T) {
 TEST(Slicing, TorusTiltedPlaneGivesAnnulusWithHoleClockwise) {
   const double R = 20, r = 6;
   const TriMesh mesh = core::torus(R, r, 96, 32);
-  const double h = max_edge(mesh);
+  const double g = torus_gap(mesh, R, r);
   slicing::PlaneSlicer slicer(mesh);
-  for (double tilt_deg : {4.0, 10.0}) {
+  for (double tilt_deg : {0.0, 4.0, 10.0}) {
     const Matrix3d Rm = Eigen::AngleAxisd(tilt_deg * M_PI / 180, Vector3d(1, 2, 0).normalized()).toRotationMatrix();
     const Pose T = make_pose(Rm, Vector3d(1.5, -0.7, 1.0));
     const RaySection truth = torus_section_by_rays(R, r, T);
+    if (tilt_deg == 0) {  // the ray quadrature itself, against the annulus of z = 1
+      const double w = std::sqrt(r * r - 1);
+      EXPECT_NEAR(truth.outer, M_PI * (R + w) * (R + w), 1e-9 * R * R);
+      EXPECT_NEAR(truth.hole, -M_PI * (R - w) * (R - w), 1e-9 * R * R);
+      EXPECT_NEAR((truth.centroid - V2(-1.5, 0.7)).norm(), 0, 1e-9 * R);
+    }
     const Section s = slicer.slice(T);
     ASSERT_EQ(s.loops.size(), 2u);
     check_structure(mesh, T, s);
-    const double gw = h * h / (4 * r) / truth.min_sin;
+    const double gw = g / truth.min_sin;
     std::vector<double> a = {signed_area(s.loops[0]), signed_area(s.loops[1])};
     std::sort(a.begin(), a.end());
     EXPECT_LT(a[0], 0);
@@ -608,7 +624,10 @@ TEST(Slicing, HollowSphereGivesARing) {
   core::flip_faces(inner);
   core::append(mesh, inner);
   EXPECT_NEAR(mesh.signed_volume(), 4.0 / 3 * M_PI * (ro * ro * ro - ri * ri * ri), 0.02 * 4.0 / 3 * M_PI * ro * ro * ro);
-  const double go = std::pow(max_edge(scaled_sphere(12, ro)), 2) / (4 * ro), gi = std::pow(max_edge(scaled_sphere(8, ri)), 2) / (4 * ri);
+  // Each sphere mesh lies between its inscribed ball (radius r_in r) and its sphere, so each loop
+  // lies between two exact circles; the ring polygon differs from the exact ring by at most the
+  // two deficits, which bounds the centroid's move.
+  const double io = unit_inradius(core::geodesic_sphere(12)) * ro, ii = unit_inradius(core::geodesic_sphere(8)) * ri;
   slicing::PlaneSlicer slicer(mesh);
   std::mt19937 g(4);
   for (int i = 0; i < 10; ++i) {
@@ -618,20 +637,18 @@ TEST(Slicing, HollowSphereGivesARing) {
     const Section s = slicer.slice(T);
     ASSERT_EQ(s.loops.size(), 2u);
     check_structure(mesh, T, s);
-    const double Ro = std::sqrt(ro * ro - d * d), Ri = std::sqrt(ri * ri - d * d);
-    const double wo = go / (Ro / ro), wi = gi / (Ri / ri);  // sin(beta) = R' / r on a sphere
+    auto disc = [&](double rad) { return M_PI * (rad * rad - d * d); };
     std::vector<double> a = {signed_area(s.loops[0]), signed_area(s.loops[1])};
     std::sort(a.begin(), a.end());
-    // Both spheres are inscribed: each polygon is inside its circle.
-    EXPECT_LE(-a[0], M_PI * Ri * Ri);
-    EXPECT_GE(-a[0], M_PI * Ri * Ri - 2 * M_PI * Ri * wi);
-    EXPECT_LE(a[1], M_PI * Ro * Ro);
-    EXPECT_GE(a[1], M_PI * Ro * Ro - 2 * M_PI * Ro * wo);
+    EXPECT_LE(-a[0], disc(ri) * (1 + 1e-12)) << "hole, clockwise";
+    EXPECT_GE(-a[0], disc(ii) * (1 - 1e-12));
+    EXPECT_LE(a[1], disc(ro) * (1 + 1e-12)) << "outer, counter-clockwise";
+    EXPECT_GE(a[1], disc(io) * (1 - 1e-12));
     const auto M = moments::moments_of(s);
-    const double band = 2 * M_PI * (Ro * wo + Ri * wi);
-    EXPECT_NEAR(M.area(), M_PI * (Ro * Ro - Ri * Ri), band);
+    EXPECT_NEAR(M.area(), a[0] + a[1], 1e-12 * M.area());
+    const double D = (disc(ro) - a[1]) + (disc(ri) + a[0]);
     const V2 c = (T.inverse() * center).head<2>();
-    EXPECT_NEAR((V2(M.xg(), M.yg()) - c).norm(), 0, band * Ro / M.area());
+    EXPECT_LE((V2(M.xg(), M.yg()) - c).norm(), D * std::sqrt(ro * ro - d * d) / M.area() + 1e-12 * ro);
   }
 }
 
@@ -673,6 +690,48 @@ TEST(Slicing, PlanesThroughVerticesOfAnOctahedron) {
     const Section top = slicer.slice(make_pose(Matrix3d::Identity(), Vector3d(0, 0, s)));
     EXPECT_NEAR(moments::moments_of(top).area(), 0, 1e-20 * s * s);
   }
+}
+
+TEST(Slicing, PlanesThroughVerticesEdgesAndFacesOfACube) {
+  // [0, 10]^3, each face split into 4 x 4 x 2 triangles: vertex rings at multiples of 2.5.
+  const double s = 10;
+  const TriMesh mesh = subdivide(subdivide(cube(s)));
+  ASSERT_NEAR(mesh.signed_volume(), s * s * s, 1e-9);
+  slicing::PlaneSlicer slicer(mesh);
+  slicing::CgalReferenceSlicer cgal(mesh);
+  for (int axis = 0; axis < 3; ++axis)
+    for (double t : {2.5, 5.0, 3.1}) {
+      SCOPED_TRACE("axis " + std::to_string(axis) + " at " + std::to_string(t));
+      const Matrix3d Rm = frame_with_normal(Vector3d::Unit(axis));
+      const Pose P = make_pose(Rm, t * Vector3d::Unit(axis));
+      const Section sec = slicer.slice(P);
+      ASSERT_EQ(sec.loops.size(), 1u);
+      check_structure(mesh, P, sec);
+      const auto M = moments::moments_of(sec);
+      EXPECT_NEAR(M.area(), s * s, 1e-12 * s * s);
+      // The centroid: the square's centre (5, 5) seen in the plane's frame.
+      const Vector3d c3 = P.inverse() * Vector3d(5, 5, 5);
+      EXPECT_NEAR((V2(M.xg(), M.yg()) - c3.head<2>()).norm(), 0, 1e-12 * s);
+      EXPECT_NEAR(M.mu[2][0] + M.mu[0][2], 2 * std::pow(s, 4) / 12, 1e-12 * std::pow(s, 4));  // polar moment, any frame
+      expect_same_moments(M, moments::moments_of(cgal.slice(P)), s, 1e-12);
+    }
+  // The diagonal plane x = y holds two vertical edges and vertices along the faces' diagonals.
+  Matrix3d Rm;
+  Rm << Vector3d(1, 1, 0).normalized(), Vector3d::UnitZ(), Vector3d(1, -1, 0).normalized();
+  const Pose D = make_pose(Rm, Vector3d::Zero());
+  const Section diag = slicer.slice(D);
+  ASSERT_EQ(diag.loops.size(), 1u);
+  check_structure(mesh, D, diag);
+  EXPECT_NEAR(moments::moments_of(diag).area(), std::sqrt(2.0) * s * s, 1e-12 * s * s);
+  // The plane of the top face: its vertices count as above, so the section is the limit from
+  // below, the full square, made of the side faces' segments.
+  const Pose top = make_pose(Matrix3d::Identity(), Vector3d(0, 0, s));
+  const Section st = slicer.slice(top);
+  ASSERT_EQ(st.loops.size(), 1u);
+  check_structure(mesh, top, st);
+  EXPECT_NEAR(moments::moments_of(st).area(), s * s, 1e-12 * s * s);
+  // The plane of the bottom face: every vertex on or above it, so nothing is below: empty.
+  EXPECT_TRUE(slicer.slice(Pose::Identity()).empty());
 }
 
 TEST(Slicing, GeodesicSphereCutThroughItsEquatorVertices) {

@@ -13,9 +13,9 @@ namespace usvs::app {
 
 namespace {
 struct ServoArgs {
-  std::string mesh, start, goal, probe = "multi", matrix = "full", features = "paper", out;
+  std::string mesh, start, goal, probe = "multi", matrix = "full", features, out;
   double gain = 1.0, tolerance = 1e-9;
-  int max_iter = 500;
+  int max_iter = 500, restarts = -1;
   bool json = false;
 };
 
@@ -24,8 +24,11 @@ void run(const ServoArgs& a) {
   opt.probe = parse_probe(a.probe);
   if (a.matrix != "full" && a.matrix != "simplified") throw core::InputError("--matrix must be full or simplified");
   opt.matrix = a.matrix == "full" ? servo::MatrixKind::full : servo::MatrixKind::simplified;
-  if (a.features != "paper" && a.features != "extended") throw core::InputError("--features must be paper or extended");
-  opt.features = a.features == "paper" ? servo::FeatureChoice::paper : servo::FeatureChoice::extended;
+  const bool multi = opt.probe == features::ProbeKind::multi;
+  const std::string feats = a.features.empty() ? (multi ? "extended" : "paper") : a.features;
+  if (feats != "paper" && feats != "extended") throw core::InputError("--features must be paper or extended");
+  opt.features = feats == "paper" ? servo::FeatureChoice::paper : servo::FeatureChoice::extended;
+  opt.restarts = a.restarts >= 0 ? a.restarts : (multi ? 4 : 0);
   if (opt.probe == features::ProbeKind::single && (opt.matrix == servo::MatrixKind::simplified || opt.features == servo::FeatureChoice::extended))
     throw core::InputError("--probe single takes --matrix full and --features paper only");
   if (!(a.gain > 0) || !(a.tolerance > 0) || a.max_iter < 0) throw core::InputError("--gain and --tolerance must be > 0, --max-iter >= 0");
@@ -44,7 +47,7 @@ void run(const ServoArgs& a) {
     throw core::InputError(std::string("plane ") + features::plane_name(start.missing) + " does not cut the object at the start pose");
 
   std::fprintf(stderr, "servo: %zu faces, probe %s, %s matrix, %s features\n", slicer.num_faces(), a.probe.c_str(),
-               a.matrix.c_str(), a.features.c_str());
+               a.matrix.c_str(), feats.c_str());
   const servo::ServoResult r = servo::servo(slicer, T0, desired, opt);
   const auto e0 = core::pose_error(T0, TG), e1 = core::pose_error(r.pose, TG);
   exit_status = r.success() ? 0 : 1;
@@ -70,6 +73,7 @@ void run(const ServoArgs& a) {
   json j = {{"converged", r.success()},
             {"status", servo::to_string(r.status)},
             {"iterations", r.iterations},
+            {"restarts", r.restarts},
             {"feature_error", r.feature_error},
             {"pose_error", pose_error_json(e1)},
             {"initial_pose_error", pose_error_json(e0)},
@@ -99,8 +103,9 @@ void add_servo(CLI::App& app) {
   sub->add_option("--probe", a->probe, "multi or single")->capture_default_str();
   sub->add_option("--matrix", a->matrix, "full (eq. 9, mesh normals) or simplified (eq. 10)")->capture_default_str();
   sub->add_option("--features", a->features,
-                  "paper: the six of eq. 5; extended: also yg1, xg2, yg2 and sqrt(area) of each plane (least squares)")
-      ->capture_default_str();
+                  "paper: the six of eq. 5 (single: of reference [8]); extended (multi default): first also yg1, xg2, yg2 and "
+                  "sqrt(area) of each plane (least squares), then the paper's six");
+  sub->add_option("--restarts", a->restarts, "retries from perturbed starts when an attempt fails (default 4 multi, 0 single)");
   sub->add_option("--gain", a->gain, "lambda of eq. 1")->capture_default_str();
   sub->add_option("--max-iter", a->max_iter, "iteration limit")->capture_default_str();
   sub->add_option("--tolerance", a->tolerance, "stop when |s - s*| is below")->capture_default_str();

@@ -1,0 +1,357 @@
+// usvs register CASE.json: registration by multi-plane virtual visual servoing (paper IV), or
+// PCL's ICP on the same data (--method icp|icp-plane). The case format is in cli.md.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "common.hpp"
+#include "report.hpp"
+#include "usvs/core/errors.hpp"
+#include "usvs/imaging/probe_images.hpp"
+#include "usvs/io/mesh_io.hpp"
+#include "usvs/io/volume_io.hpp"
+#include "usvs/registration/icp.hpp"
+#include "usvs/registration/registration.hpp"
+#include "usvs/segmentation/volume_to_mesh.hpp"
+
+namespace usvs::app {
+
+namespace fs = std::filesystem;
+
+namespace {
+struct RegisterArgs {
+  std::string case_file, method = "vvs", matrix = "full", features = "extended", out;
+  int restarts = 4, max_iter = 500;
+  double gain = 1.0, invariant_tolerance = 0.05;
+  bool json = false;
+};
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// The case file, checked key by key so that every fault names the file and the key.
+struct Case {
+  std::string path;
+  json j;
+  [[noreturn]] void fail(const std::string& what) const { throw core::InputError("case '" + path + "': " + what); }
+  const json& need(const json& o, const std::string& key, const std::string& where) const {
+    if (!o.is_object() || !o.contains(key)) fail("missing key '" + where + key + "'");
+    return o.at(key);
+  }
+  std::string file(const json& o, const std::string& key, const std::string& where) const {
+    const json& v = need(o, key, where);
+    if (!v.is_string()) fail("'" + where + key + "' must be a file name (string)");
+    const fs::path p = fs::path(path).parent_path() / v.get<std::string>();  // relative to the case file
+    return p.lexically_normal().string();
+  }
+  double number(const json& o, const std::string& key, const std::string& where, std::optional<double> fallback = {}) const {
+    if (!o.contains(key)) {
+      if (fallback) return *fallback;
+      fail("missing key '" + where + key + "'");
+    }
+    const json& v = o.at(key);
+    if (!v.is_number() || !std::isfinite(v.get<double>())) fail("'" + where + key + "' must be a finite number");
+    return v.get<double>();
+  }
+  core::Pose pose(const json& v, const std::string& name) const {
+    try {
+      if (v.is_string()) return core::parse_pose(v.get<std::string>());
+      std::vector<double> x;
+      auto take = [&](const json& a) {
+        for (const auto& e : a) {
+          if (e.is_array()) {
+            for (const auto& f : e) {
+              if (!f.is_number()) fail("'" + name + "' must hold numbers only");
+              x.push_back(f.get<double>());
+            }
+          } else if (e.is_number()) {
+            x.push_back(e.get<double>());
+          } else {
+            fail("'" + name + "' must hold numbers only");
+          }
+        }
+      };
+      if (!v.is_array()) fail("'" + name + "' must be 6 numbers (tx,ty,tz mm, rx,ry,rz deg) or a 4x4 matrix");
+      take(v);
+      std::string s;
+      for (double d : x) s += std::to_string(d) + " ";
+      if (x.size() != 6 && x.size() != 16) fail("'" + name + "' must be 6 numbers or 16 (4x4), not " + std::to_string(x.size()));
+      for (double d : x)
+        if (!std::isfinite(d)) fail("'" + name + "' has a number that is not finite");
+      if (x.size() == 6) return core::pose_from_vector(core::Vector6d(x.data()));
+      Eigen::Matrix4d M;
+      for (int i = 0; i < 16; ++i) M(i / 4, i % 4) = x[i];
+      return core::pose_from_matrix(M);
+    } catch (const core::InputError& e) {
+      const std::string msg = e.what();
+      if (msg.rfind("case '", 0) == 0) throw;
+      fail("'" + name + "': " + msg);
+    }
+  }
+};
+
+Case read_case(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw core::InputError("case '" + path + "': cannot open");
+  Case c{path, {}};
+  try {
+    c.j = json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw core::InputError("case '" + path + "': not valid JSON (" + std::string(e.what()) + ")");
+  }
+  if (!c.j.is_object()) c.fail("must be a JSON object");
+  return c;
+}
+
+// The preoperative mesh: a mesh file, or a volume segmented at its iso value (CGAL Mesh_3).
+core::TriMesh preop_mesh(const Case& c, json& info) {
+  const json& p = c.need(c.j, "preop", "");
+  if (p.contains("mesh")) return io::load_mesh(c.file(p, "mesh", "preop."));
+  if (!p.contains("volume")) c.fail("'preop' needs 'mesh' or 'volume'");
+  const core::Volume v = io::load_volume(c.file(p, "volume", "preop."));
+  const double iso = c.number(p, "iso", "preop."), facet = c.number(p, "facet_size", "preop.", 1.0);
+  const bool below = p.value("below", false);
+  const auto t0 = std::chrono::steady_clock::now();
+  core::TriMesh m = segmentation::volume_to_mesh(v, iso, below, facet, [](const std::string& s) {
+    std::fprintf(stderr, "register: preop %s\n", s.c_str());
+  });
+  info["preop_mesh_ms"] = ms_since(t0);
+  info["preop_faces"] = m.faces.size();
+  return m;
+}
+
+// What the intraoperative probe sees: sections per plane (plane frames), and the data to
+// repeat the view at other poses (for the check along z) when there is some.
+struct Intraop {
+  std::vector<core::Section> sections;
+  std::optional<core::Pose> probe_pose;  // in the intraop frame
+  std::optional<slicing::PlaneSlicer> mesh;
+  std::optional<core::Volume> volume;
+  imaging::SliceGeometry geometry;
+  imaging::SegmentOptions segment;
+  double background = 0;  // the value beyond the volume: its darkest (or, for --below, brightest)
+  std::vector<core::Section> sections_at(const core::Pose& P) {
+    std::vector<core::Section> out(3);
+    for (int i = 0; i < 3; ++i) {
+      const core::Pose O_T_i = P * features::probe_T_plane(i);
+      if (mesh) {
+        mesh->slice(O_T_i, out[i]);
+      } else {
+        imaging::SliceGeometry g = geometry;
+        g.limit_along_x = i == 1;  // US1's x and US2's y are the probe's elevation z
+        if (i == 0) g.elevation_limit_mm = 0;
+        out[i] = imaging::segment(imaging::slice_volume(*volume, O_T_i, g, background), segment);
+      }
+    }
+    return out;
+  }
+};
+
+Intraop intraop_view(const Case& c) {
+  const json& q = c.need(c.j, "intraop", "");
+  Intraop x;
+  auto segment_options = [&](const json& o) {
+    imaging::SegmentOptions s;
+    if (!o.contains("iso") || (o.at("iso").is_string() && o.at("iso") == "otsu")) s.iso = std::nan("");
+    else s.iso = c.number(o, "iso", "intraop.");
+    s.below = o.value("below", false);
+    s.smoothing_mm = c.number(o, "smoothing_mm", "intraop.", s.smoothing_mm);
+    return s;
+  };
+  if (q.contains("mesh")) {
+    x.mesh.emplace(io::load_mesh(c.file(q, "mesh", "intraop.")));
+    x.probe_pose = c.pose(c.need(q, "probe_pose", "intraop."), "intraop.probe_pose");
+    x.sections = x.sections_at(*x.probe_pose);
+  } else if (q.contains("volume")) {
+    x.volume = io::load_volume(c.file(q, "volume", "intraop."));
+    const auto [lo, hi] = std::minmax_element(x.volume->data.begin(), x.volume->data.end());
+    x.probe_pose = c.pose(c.need(q, "probe_pose", "intraop."), "intraop.probe_pose");
+    x.segment = segment_options(q);
+    x.background = x.segment.below ? *hi : *lo;
+    x.geometry.pixel_mm = c.number(q, "pixel_mm", "intraop.", 0.3);
+    x.geometry.half_width_mm = c.number(q, "half_width_mm", "intraop.", 35);
+    x.geometry.elevation_limit_mm = c.number(q, "sweep_mm", "intraop.", 0.0) / 2;
+    if (!(x.geometry.pixel_mm > 0) || !(x.geometry.half_width_mm > x.geometry.pixel_mm)) c.fail("'intraop.pixel_mm' and 'half_width_mm' must be > 0");
+    x.sections = x.sections_at(*x.probe_pose);
+  } else if (q.contains("images")) {
+    const json& imgs = q.at("images");
+    if (!imgs.is_array() || imgs.size() != 3) c.fail("'intraop.images' must list three images (US0, US1, US2)");
+    x.segment = segment_options(q);
+    x.sections.resize(3);
+    for (const auto& im : imgs) {
+      const std::string plane = c.need(im, "plane", "intraop.images[].").get<std::string>();
+      const int i = plane == "US0" ? 0 : plane == "US1" ? 1 : plane == "US2" ? 2 : -1;
+      if (i < 0) c.fail("image plane must be US0, US1 or US2, not '" + plane + "'");
+      auto pair = [&](const char* key, std::optional<Eigen::Vector2d> fallback) {
+        if (!im.contains(key)) {
+          if (fallback) return *fallback;
+          c.fail(std::string("missing key 'intraop.images[].") + key + "'");
+        }
+        const json& a = im.at(key);
+        if (!a.is_array() || a.size() != 2 || !a[0].is_number() || !a[1].is_number()) c.fail(std::string("'") + key + "' must be two numbers");
+        return Eigen::Vector2d(a[0].get<double>(), a[1].get<double>());
+      };
+      const imaging::PlaneImage img = imaging::load_image(c.file(im, "file", "intraop.images[]."), pair("spacing", {}), pair("origin", {}));
+      x.sections[i] = imaging::segment(img, x.segment);
+    }
+  } else {
+    c.fail("'intraop' needs 'mesh', 'volume' or 'images'");
+  }
+  for (int i = 0; i < 3; ++i)
+    if (x.sections[i].empty()) c.fail(std::string("the intraoperative ") + features::plane_name(i) + " image shows no object");
+  return x;
+}
+
+void run(const RegisterArgs& a) {
+  if (a.method != "vvs" && a.method != "icp" && a.method != "icp-plane") throw core::InputError("--method must be vvs, icp or icp-plane");
+  if (a.matrix != "full" && a.matrix != "simplified") throw core::InputError("--matrix must be full or simplified");
+  if (a.features != "paper" && a.features != "extended") throw core::InputError("--features must be paper or extended");
+  const Case c = read_case(a.case_file);
+  const core::Pose init = c.pose(c.need(c.j, "init", ""), "init");
+  std::optional<core::Pose> truth;
+  if (c.j.contains("truth")) truth = c.pose(c.j.at("truth"), "truth");
+
+  json info = json::object();
+  const core::TriMesh mesh = preop_mesh(c, info);
+  Intraop intra = intraop_view(c);
+  const servo::Desired desired = registration::desired_from_sections(features::ProbeKind::multi, intra.sections);
+
+  json j = {{"case", a.case_file}, {"method", a.method}};
+  core::Pose T_reg;
+  bool ok = false;
+  if (a.method == "vvs") {
+    auto t0 = std::chrono::steady_clock::now();
+    slicing::PlaneSlicer slicer(mesh);
+    j["prepare_ms"] = ms_since(t0);
+    features::View v0;
+    features::observe(slicer, features::ProbeKind::multi, init, v0, false);
+    if (v0.missing >= 0) c.fail(std::string("at the initial pose the virtual probe's ") + features::plane_name(v0.missing) + " misses the preoperative object");
+    servo::ServoOptions opt;
+    opt.matrix = a.matrix == "full" ? servo::MatrixKind::full : servo::MatrixKind::simplified;
+    opt.features = a.features == "paper" ? servo::FeatureChoice::paper : servo::FeatureChoice::extended;
+    opt.restarts = a.restarts;
+    opt.gain = a.gain;
+    opt.max_iterations = a.max_iter;
+    opt.invariant_tolerance = a.invariant_tolerance;
+    std::fprintf(stderr, "register: %zu preop faces; servoing (%s matrix, %s features)\n", mesh.faces.size(), a.matrix.c_str(), a.features.c_str());
+    const registration::RegistrationResult r = registration::register_vvs(slicer, desired, init, opt);
+    T_reg = r.servo.pose;
+    ok = r.servo.success();
+    j["status"] = servo::to_string(r.servo.status);
+    j["iterations"] = r.servo.iterations;
+    j["restarts"] = r.servo.restarts;
+    j["feature_error"] = r.servo.feature_error;
+    j["ms_per_iteration"] = r.servo.ms_per_iteration;
+    j["time_ms"] = r.time_ms;
+    j["singular_values_full"] = vec_json(r.servo.singular_values);
+    if (!r.servo.unobservable.empty()) {
+      j["warning"] = "unobservable motion: " + r.servo.unobservable;
+      std::fprintf(stderr, "register: warning: unobservable motion: %s\n", r.servo.unobservable.c_str());
+    }
+    if (!r.servo.invariants.empty())
+      j["worst_invariant"] = {{"name", r.servo.invariants.front().name}, {"value", r.servo.invariants.front().value},
+                              {"desired", r.servo.invariants.front().desired}, {"deviation", r.servo.invariants.front().deviation}};
+    if (!a.out.empty()) {
+      fs::create_directories(a.out);
+      const auto set = features::paper_features(features::ProbeKind::multi);
+      features::View end;
+      features::observe(slicer, features::ProbeKind::multi, T_reg, end, false);
+      write_iterations_csv(a.out, r.servo, set, features::feature_vector(desired.view, set), truth ? &*truth : nullptr);
+      write_plane_images(a.out, "start", v0, desired.view);
+      write_plane_images(a.out, "end", end, desired.view);
+      write_convergence_plot(a.out, r.servo, set, truth ? &*truth : nullptr);
+    }
+  } else {
+    registration::IcpOptions o;
+    o.point_to_plane = a.method == "icp-plane";
+    o.max_iterations = a.max_iter;
+    const Eigen::Vector3d ext = mesh.bbox_max() - mesh.bbox_min();
+    o.max_correspondence_mm = ext.norm();  // clean data, no outliers: every pair counts (README)
+    const registration::IcpTarget target(mesh, 0.5);
+    j["prepare_ms"] = target.prepare_ms();
+    const auto points = registration::contour_points_in_probe(intra.sections, 0.5);
+    std::fprintf(stderr, "register: ICP (%s), %zu contour points against %zu mesh points\n", a.method.c_str(), points.size(), target.size());
+    const registration::IcpResult r = target.register_points(points, init, o);
+    T_reg = r.T;
+    ok = r.converged;
+    j["status"] = r.converged ? "converged" : "not_converged";
+    j["iterations"] = r.iterations;
+    j["fitness_mm2"] = r.fitness;
+    j["time_ms"] = r.time_ms;
+    j["contour_points"] = points.size();
+  }
+  j["converged"] = ok;
+  j["T_reg"] = pose_json(T_reg);
+  j["final_pose"] = pose_json(T_reg);
+  for (auto& [k, v] : info.items()) j[k] = v;
+
+  if (truth) {
+    j["initial_pose_error"] = pose_error_json(core::pose_error(init, *truth));
+    j["pose_error"] = pose_error_json(core::pose_error(T_reg, *truth));
+    if (const auto axis = registration::revolution_axis(mesh)) {
+      double roll = 0;
+      json e = pose_error_json(registration::pose_error_modulo_roll(T_reg, *truth, *axis, &roll));
+      e["roll_deg"] = roll;
+      e["axis"] = vec_json(axis->direction);
+      j["pose_error_modulo_roll"] = e;  // a body of revolution: its roll is not observable
+    }
+  } else if (intra.probe_pose && (intra.mesh || intra.volume)) {
+    // The paper's check without a truth: move both probes along z and compare US0 centroids.
+    slicing::PlaneSlicer slicer(mesh);
+    json d = json::array();
+    double worst = 0;
+    for (double z = 0; z <= 20.0 + 1e-9; z += 1.0) {
+      const core::Pose dz = core::pose_from_vector((core::Vector6d() << 0, 0, z, 0, 0, 0).finished());
+      const auto sec = intra.sections_at(*intra.probe_pose * dz);
+      features::View vi, vp;
+      features::observe_sections(features::ProbeKind::multi, sec, vi);
+      features::observe(slicer, features::ProbeKind::multi, T_reg * dz, vp, false);
+      if (vi.missing >= 0 || vp.missing >= 0) break;  // one of them left the object
+      const double dist = std::hypot(vi.planes[0].features.xg - vp.planes[0].features.xg, vi.planes[0].features.yg - vp.planes[0].features.yg);
+      worst = std::max(worst, dist);
+      d.push_back({{"z_mm", z}, {"d_mm", dist}});
+    }
+    j["centroid_check"] = {{"along_z", d}, {"max_d_mm", worst}};
+  }
+  exit_status = ok ? 0 : 1;
+  if (a.json) {
+    print_json(j);
+    return;
+  }
+  std::printf("%s: %s after %d iterations, %.2f ms (prepare %.2f ms)\n", a.method.c_str(), j["status"].get<std::string>().c_str(),
+              j["iterations"].get<int>(), j["time_ms"].get<double>(), j["prepare_ms"].get<double>());
+  std::printf("T_reg: %s\n", j["T_reg"].dump().c_str());
+  if (truth) {
+    std::printf("pose error: %.3f mm, %.3f deg (initial %.3f mm, %.3f deg)\n", j["pose_error"]["t_mm"].get<double>(),
+                j["pose_error"]["r_deg"].get<double>(), j["initial_pose_error"]["t_mm"].get<double>(),
+                j["initial_pose_error"]["r_deg"].get<double>());
+    if (j.contains("pose_error_modulo_roll"))
+      std::printf("pose error without the roll about the object's axis (unobservable): %.3f mm, %.3f deg\n",
+                  j["pose_error_modulo_roll"]["t_mm"].get<double>(), j["pose_error_modulo_roll"]["r_deg"].get<double>());
+  }
+  if (j.contains("centroid_check")) std::printf("centroid distance along a 20 mm move in z: at most %.3f mm\n", j["centroid_check"]["max_d_mm"].get<double>());
+}
+}  // namespace
+
+void add_register(CLI::App& app) {
+  auto a = std::make_shared<RegisterArgs>();
+  CLI::App* sub = app.add_subcommand("register", "Register intraoperative images to preoperative data (case file, cli.md)");
+  sub->add_option("case", a->case_file, "case file (JSON)")->required();
+  sub->add_option("--method", a->method, "vvs (multi-plane virtual visual servoing), icp or icp-plane (PCL)")->capture_default_str();
+  sub->add_option("--matrix", a->matrix, "full or simplified (vvs)")->capture_default_str();
+  sub->add_option("--features", a->features, "extended or paper (vvs; see usvs servo --help)")->capture_default_str();
+  sub->add_option("--restarts", a->restarts, "retries from perturbed starts when an attempt fails (vvs)")->capture_default_str();
+  sub->add_option("--gain", a->gain, "lambda of eq. 1 (vvs)")->capture_default_str();
+  sub->add_option("--max-iter", a->max_iter, "iteration limit")->capture_default_str();
+  sub->add_option("--invariant-tolerance", a->invariant_tolerance,
+                  "largest deviation of the unused invariants accepted at a feature match (image noise)")
+      ->capture_default_str();
+  sub->add_option("--out", a->out, "folder for iterations.csv, plane pictures and convergence.png (vvs)");
+  sub->add_flag("--json", a->json, "print one JSON document on stdout");
+  sub->callback([a] { run(*a); });
+}
+
+}  // namespace usvs::app

@@ -1,0 +1,165 @@
+#include "usvs/imaging/probe_images.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <opencv2/core/utils/logger.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "usvs/core/errors.hpp"
+
+namespace usvs::imaging {
+
+PlaneImage slice_volume(const core::Volume& volume, const core::Pose& O_T_plane, const SliceGeometry& g, double outside) {
+  PlaneImage img;
+  const double hx = g.elevation_limit_mm > 0 && g.limit_along_x ? std::min(g.elevation_limit_mm, g.half_width_mm) : g.half_width_mm;
+  const double hy = g.elevation_limit_mm > 0 && !g.limit_along_x ? std::min(g.elevation_limit_mm, g.half_width_mm) : g.half_width_mm;
+  img.width = 2 * int(std::floor(hx / g.pixel_mm)) + 1;
+  img.height = 2 * int(std::floor(hy / g.pixel_mm)) + 1;
+  img.spacing = Eigen::Vector2d::Constant(g.pixel_mm);
+  img.origin = Eigen::Vector2d((img.width - 1) / 2.0, (img.height - 1) / 2.0);
+  img.pixels.resize(std::size_t(img.width) * img.height);
+  for (int v = 0; v < img.height; ++v)
+    for (int u = 0; u < img.width; ++u) {
+      const Eigen::Vector3d p(g.pixel_mm * (u - img.origin.x()), g.pixel_mm * (v - img.origin.y()), 0);
+      img.pixels[std::size_t(v) * img.width + u] = float(volume.sample(O_T_plane * p, outside));
+    }
+  return img;
+}
+
+PlaneImage load_image(const std::string& path, const Eigen::Vector2d& spacing, const Eigen::Vector2d& origin) {
+  if (!std::filesystem::is_regular_file(path)) throw core::InputError("image '" + path + "': no such file");
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);  // errors are ours to report
+  const cv::Mat m = cv::imread(path, cv::IMREAD_GRAYSCALE | cv::IMREAD_ANYDEPTH);
+  if (m.empty()) throw core::InputError("image '" + path + "': cannot read (missing, empty or not an image)");
+  if (!(spacing.minCoeff() > 0) || !spacing.allFinite() || !origin.allFinite())
+    throw core::InputError("image '" + path + "': spacing must be positive and origin finite");
+  cv::Mat f;
+  m.convertTo(f, CV_32F);
+  PlaneImage img;
+  img.width = f.cols;
+  img.height = f.rows;
+  img.spacing = spacing;
+  img.origin = origin;
+  img.pixels.assign(f.begin<float>(), f.end<float>());
+  return img;
+}
+
+namespace {
+cv::Mat smoothed(const PlaneImage& img, double sigma_mm) {
+  cv::Mat m(img.height, img.width, CV_32F, const_cast<float*>(img.pixels.data()));
+  cv::Mat out = m.clone();
+  if (sigma_mm > 0)
+    cv::GaussianBlur(m, out, cv::Size(0, 0), sigma_mm / img.spacing.x(), sigma_mm / img.spacing.y(), cv::BORDER_REPLICATE);
+  return out;
+}
+
+double threshold_of(const cv::Mat& m, const SegmentOptions& o) {
+  if (!std::isnan(o.iso)) return o.iso;
+  double lo, hi;
+  cv::minMaxLoc(m, &lo, &hi);
+  if (!(hi > lo)) return lo;
+  cv::Mat m8;
+  m.convertTo(m8, CV_8U, 255.0 / (hi - lo), -lo * 255.0 / (hi - lo));
+  cv::Mat dummy;
+  const double t8 = cv::threshold(m8, dummy, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
+  return lo + (t8 + 0.5) * (hi - lo) / 255.0;
+}
+
+double signed_area(const std::vector<Eigen::Vector2d>& p) {
+  double a = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const auto& q = p[i];
+    const auto& r = p[(i + 1) % p.size()];
+    a += q.x() * r.y() - r.x() * q.y();
+  }
+  return a / 2;
+}
+}  // namespace
+
+core::Section segment(const PlaneImage& img, const SegmentOptions& o, double* threshold_used) {
+  const cv::Mat s = smoothed(img, o.smoothing_mm);
+  const double t = threshold_of(s, o);
+  if (threshold_used) *threshold_used = t;
+
+  // f > 0 inside; a one-pixel frame of background closes loops at the border.
+  const int W = img.width + 2, H = img.height + 2;
+  std::vector<double> f(std::size_t(W) * H, -1.0);
+  for (int v = 0; v < img.height; ++v)
+    for (int u = 0; u < img.width; ++u) {
+      const double d = double(s.at<float>(v, u)) - t;
+      f[std::size_t(v + 1) * W + u + 1] = o.below ? -d : d;
+    }
+  auto F = [&](int u, int v) { return f[std::size_t(v) * W + u]; };
+  // Edge ids: horizontal (u,v)-(u+1,v) = 2 (v W + u); vertical (u,v)-(u,v+1) = 2 (v W + u) + 1.
+  auto crossing = [&](int id) {
+    const int cell = id / 2, u = cell % W, v = cell / W;
+    const int u2 = id % 2 ? u : u + 1, v2 = id % 2 ? v + 1 : v;
+    const double fa = F(u, v), fb = F(u2, v2), tt = fa / (fa - fb);
+    return Eigen::Vector2d(u + tt * (u2 - u), v + tt * (v2 - v));
+  };
+
+  // Marching squares: in each cell, a segment from an edge where the cell boundary (counter-
+  // clockwise) leaves the object to one where it enters, so the object is on the left.
+  std::vector<std::pair<int, int>> seg;  // (from edge, to edge)
+  std::vector<int> start(std::size_t(2) * W * H, -1);
+  for (int v = 0; v + 1 < H; ++v)
+    for (int u = 0; u + 1 < W; ++u) {
+      const int cu[4] = {u, u + 1, u + 1, u}, cv_[4] = {v, v, v + 1, v + 1};
+      const int edge[4] = {2 * (v * W + u), 2 * (v * W + u + 1) + 1, 2 * ((v + 1) * W + u), 2 * (v * W + u) + 1};
+      bool in[4];
+      for (int k = 0; k < 4; ++k) in[k] = F(cu[k], cv_[k]) > 0;
+      int leaves[2], enters[2], nl = 0, ne = 0;
+      for (int k = 0; k < 4; ++k) {
+        if (in[k] && !in[(k + 1) % 4]) leaves[nl++] = k;
+        if (!in[k] && in[(k + 1) % 4]) enters[ne++] = k;
+      }
+      if (nl == 0) continue;
+      if (nl == 1) {
+        seg.emplace_back(edge[leaves[0]], edge[enters[0]]);
+      } else {  // saddle: join through the centre when it is inside
+        const double centre = (F(u, v) + F(u + 1, v) + F(u + 1, v + 1) + F(u, v + 1)) / 4;
+        for (int i = 0; i < 2; ++i) {
+          const int k = leaves[i], to = centre > 0 ? (k + 1) % 4 : (k + 3) % 4;
+          seg.emplace_back(edge[k], edge[to]);
+        }
+      }
+    }
+  for (std::size_t i = 0; i < seg.size(); ++i) start[seg[i].first] = int(i);
+
+  core::Section out;
+  std::vector<char> used(seg.size(), 0);
+  double largest = 0;
+  std::vector<double> areas;
+  for (std::size_t i = 0; i < seg.size(); ++i) {
+    if (used[i]) continue;
+    core::Loop loop;
+    for (int j = int(i); j >= 0 && !used[j]; j = start[seg[j].second]) {
+      used[j] = 1;
+      const Eigen::Vector2d p = crossing(seg[j].first);  // padded pixel coordinates
+      loop.points.emplace_back(img.spacing.x() * (p.x() - 1 - img.origin.x()), img.spacing.y() * (p.y() - 1 - img.origin.y()));
+    }
+    if (loop.points.size() < 3) continue;
+    const double a = signed_area(loop.points);
+    largest = std::max(largest, std::abs(a));
+    areas.push_back(a);
+    out.loops.push_back(std::move(loop));
+  }
+  // Drop speckle: loops much smaller than the largest.
+  core::Section kept;
+  for (std::size_t i = 0; i < out.loops.size(); ++i)
+    if (std::abs(areas[i]) >= o.min_area_fraction * largest) kept.loops.push_back(std::move(out.loops[i]));
+  return kept;
+}
+
+bool touches_border(const PlaneImage& img, const SegmentOptions& o, double threshold) {
+  const cv::Mat s = smoothed(img, o.smoothing_mm);
+  auto inside = [&](int u, int v) { return o.below ? s.at<float>(v, u) < threshold : s.at<float>(v, u) > threshold; };
+  for (int u = 0; u < img.width; ++u)
+    if (inside(u, 0) || inside(u, img.height - 1)) return true;
+  for (int v = 0; v < img.height; ++v)
+    if (inside(0, v) || inside(img.width - 1, v)) return true;
+  return false;
+}
+
+}  // namespace usvs::imaging

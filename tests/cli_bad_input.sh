@@ -1,0 +1,140 @@
+#!/usr/bin/env bash
+# The CLI contract for bad input (cli.md): exit status exactly 2, exactly one non-empty line on
+# stderr, nothing on stdout; and --version / --help exit 0.
+# Usage: cli_bad_input.sh USVS_BINARY SCRATCH_DIR
+set -u
+usvs=${1:?usage: cli_bad_input.sh USVS_BINARY SCRATCH_DIR}
+dir=${2:?usage: cli_bad_input.sh USVS_BINARY SCRATCH_DIR}
+case $usvs in /*) ;; *) usvs=$PWD/$usvs ;; esac  # the cases run from inside $dir
+rm -rf "$dir"
+mkdir -p "$dir"
+cd "$dir" || exit 1
+
+# A closed octahedron |x| + |y| + |z| <= 20 (faces counter-clockwise seen from outside) and the
+# same with one face missing.
+write_octahedron() {  # $1 file, $2 number of faces to write (8: closed)
+  {
+    echo "OFF"
+    echo "6 $2 0"
+    printf '%s\n' "20 0 0" "-20 0 0" "0 20 0" "0 -20 0" "0 0 20" "0 0 -20"
+    printf '%s\n' "3 0 2 4" "3 2 1 4" "3 1 3 4" "3 3 0 4" "3 2 0 5" "3 1 2 5" "3 3 1 5" "3 0 3 5" | head -n "$2"
+  } > "$1"
+}
+write_octahedron oct.off 8
+write_octahedron open.off 7
+: > empty.off
+# Garbage: a fixed byte pattern, binary, no valid header for any format.
+for _ in $(seq 1 300); do printf '\001\376\177\200\033garbage\377\000'; done > garbage.stl
+cp garbage.stl garbage.ply
+
+failures=0
+fail() {
+  echo "FAIL: $*" >&2
+  failures=$((failures + 1))
+}
+
+# Each usvs start costs ~0.15 s (shared libraries), so the cases run in parallel: bad NAME ARGS...
+# and good NAME ARGS... start usvs in the background, keeping its status, stdout and stderr;
+# the checks come after `wait`.
+bad_cases=()
+good_cases=()
+start() {
+  local name=$1
+  shift
+  { "$usvs" "$@" > "$name.out" 2> "$name.err"; echo $? > "$name.status"; } &
+  echo "usvs $*" > "$name.cmd"
+}
+bad() {
+  bad_cases+=("$1")
+  start "$@"
+}
+good() {
+  good_cases+=("$1")
+  start "$@"
+}
+
+# Status 2, stdout empty, stderr exactly one non-empty line.
+check_bad() {
+  local name=$1 status lines before=$failures
+  status=$(cat "$name.status")
+  [ "$status" = 2 ] || fail "$name: exit status $status, expected 2 ($(cat "$name.cmd"))"
+  [ -s "$name.out" ] && fail "$name: stdout not empty: $(head -c 200 "$name.out")"
+  lines=$(wc -l < "$name.err")
+  # One line: one newline, at the very end, and something other than blanks before it.
+  if [ "$lines" != 1 ] || [ -n "$(tail -c 1 "$name.err")" ] || ! grep -q '[^[:space:]]' "$name.err"; then
+    fail "$name: stderr is not exactly one non-empty line ($lines lines): $(cat "$name.err")"
+  fi
+  [ "$failures" = "$before" ] && echo "ok   $name: $(cat "$name.err")"
+}
+
+check_good() {
+  local name=$1 status before=$failures
+  status=$(cat "$name.status")
+  [ "$status" = 0 ] || fail "$name: exit status $status, expected 0 ($(cat "$name.cmd")): $(cat "$name.err")"
+  [ -s "$name.out" ] || fail "$name: nothing on stdout"
+  [ "$failures" = "$before" ] && echo "ok   $name"
+}
+
+good_pose=--pose=1,2,3,10,20,30
+
+# Good cases too, so that a bad-input pass is not a broken binary or mesh.
+good version --version
+good help features --help
+good servo_help servo --help
+good features_ok features --mesh oct.off "$good_pose" --json
+
+# usvs features: bad files.
+bad missing_file features --mesh no_such_file.off "$good_pose"
+bad garbage_stl features --mesh garbage.stl "$good_pose"
+bad garbage_ply features --mesh garbage.ply "$good_pose"
+bad empty_file features --mesh empty.off "$good_pose"
+bad open_mesh features --mesh open.off "$good_pose"
+bad directory features --mesh . "$good_pose"
+# usvs features: bad poses.
+bad nan_pose features --mesh oct.off --pose=1,2,3,nan,0,0
+bad inf_pose features --mesh oct.off --pose=1,2,inf,0,0,0
+bad short_pose features --mesh oct.off --pose=1,2,3
+bad long_pose features --mesh oct.off --pose=1,2,3,4,5,6,7
+bad word_pose features --mesh oct.off --pose=a,b,c,d,e,f
+bad not_rigid features --mesh oct.off --pose=2,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1
+bad pose_misses features --mesh oct.off --pose=1000,0,0,0,0,0
+bad pose_misses_single features --mesh oct.off --pose=0,0,1000,0,0,0 --probe single
+# usvs features: bad usage.
+bad no_mesh features "$good_pose"
+bad no_pose features --mesh oct.off
+bad bad_probe features --mesh oct.off "$good_pose" --probe=triple
+bad unknown_flag features --mesh oct.off "$good_pose" --frobnicate
+bad no_subcommand
+bad unknown_subcommand frobnicate
+
+# usvs servo: bad arguments.
+goal=--goal=0.5,-0.5,0.3,2,-3,4
+start=--start=0,0,0,0,0,0
+bad servo_negative_gain servo --mesh oct.off "$start" "$goal" --gain=-1
+bad servo_zero_gain servo --mesh oct.off "$start" "$goal" --gain=0
+bad servo_nan_gain servo --mesh oct.off "$start" "$goal" --gain=nan
+bad servo_bad_matrix servo --mesh oct.off "$start" "$goal" --matrix=bogus
+bad servo_bad_probe servo --mesh oct.off "$start" "$goal" --probe=triple
+bad servo_bad_iter servo --mesh oct.off "$start" "$goal" --max-iter=abc
+bad servo_negative_iter servo --mesh oct.off "$start" "$goal" --max-iter=-5
+bad servo_no_goal servo --mesh oct.off "$start"
+bad servo_nan_start servo --mesh oct.off --start=0,0,nan,0,0,0 "$goal"
+bad servo_start_misses servo --mesh oct.off --start=0,500,0,0,0,0 "$goal"
+bad servo_goal_misses servo --mesh oct.off "$start" --goal=0,0,-500,0,0,0
+bad servo_open_mesh servo --mesh open.off "$start" "$goal"
+bad servo_missing_mesh servo --mesh no_such_file.off "$start" "$goal"
+
+wait
+for name in "${good_cases[@]}"; do check_good "$name"; done
+grep -q '[0-9]\+\.[0-9]\+' version.out || fail "version: no version number in: $(cat version.out)"
+grep -q -- '--mesh' help.out || fail "help: --mesh not described"
+grep -q -- '--pose' help.out || fail "help: --pose not described"
+head -c 1 features_ok.out | grep -q '{' || fail "features_ok: stdout is not a JSON document"
+for name in "${bad_cases[@]}"; do check_bad "$name"; done
+[ "${#bad_cases[@]}" -ge 30 ] || fail "only ${#bad_cases[@]} bad-input cases ran"
+
+if [ "$failures" -ne 0 ]; then
+  echo "$failures failure(s)" >&2
+  exit 1
+fi
+echo "all CLI bad-input checks passed"

@@ -25,15 +25,25 @@ function(usvs_warnings target)
 endfunction()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(CGAL 5.5 REQUIRED)
+find_package(CGAL 5.5 REQUIRED COMPONENTS ImageIO)   # CGAL::CGAL, CGAL::CGAL_ImageIO (INRIMAGE, Mesh_3 images)
+find_package(ZLIB REQUIRED)                          # NRRD gzip, NIfTI payload checks
+# VTK: MetaImage and NIfTI readers and writers (src/io/volume_io.cpp only).
+find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel CommonMath CommonExecutionModel IOImage)
+option(USVS_MESH3_PARALLEL "CGAL Mesh_3 with TBB (2-3x faster, not deterministic run to run)" OFF)
+if(USVS_MESH3_PARALLEL)
+  find_package(TBB REQUIRED)
+  include(CGAL_TBB_support)                          # CGAL::TBB_support
+endif()
 find_package(assimp 5.2 REQUIRED)
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
+find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree search registration features)  # prints a harmless pcap/png warning
 
 add_subdirectory(src)
 if(USVS_BUILD_APPS)
   add_subdirectory(apps/usvs)
+  add_subdirectory(examples)
 endif()
 if(USVS_BUILD_TESTS)
   enable_testing()

@@ -8,11 +8,22 @@ endfunction()
 usvs_stage(core core/pose.cpp core/mesh.cpp core/shapes.cpp core/volume.cpp)
 target_link_libraries(usvs_core PUBLIC Eigen3::Eigen)
 
-usvs_stage(phantoms phantoms/phantoms.cpp phantoms/mesh_union.cpp)
+usvs_stage(phantoms phantoms/phantoms.cpp phantoms/mesh_union.cpp phantoms/volumes.cpp)
 target_link_libraries(usvs_phantoms PUBLIC usvs_core PRIVATE CGAL::CGAL)
 
-usvs_stage(io io/mesh_io.cpp io/mesh_orient.cpp)
-target_link_libraries(usvs_io PUBLIC usvs_core PRIVATE assimp::assimp CGAL::CGAL)
+usvs_stage(io io/mesh_io.cpp io/mesh_orient.cpp io/volume_io.cpp io/volume_nrrd.cpp io/volume_inr.cpp)
+set(usvs_vtk_modules VTK::CommonCore VTK::CommonDataModel VTK::CommonMath VTK::CommonExecutionModel VTK::IOImage)
+target_link_libraries(usvs_io PUBLIC usvs_core PRIVATE assimp::assimp CGAL::CGAL CGAL::CGAL_ImageIO ZLIB::ZLIB ${usvs_vtk_modules})
+vtk_module_autoinit(TARGETS usvs_io MODULES ${usvs_vtk_modules})
+
+# Volumes -> surface meshes: CGAL Mesh_3 from a grey image, in one translation unit
+# (~60 s and 3.3 GB to compile).
+usvs_stage(segmentation segmentation/volume_to_mesh.cpp)
+target_link_libraries(usvs_segmentation PUBLIC usvs_core PRIVATE usvs_io CGAL::CGAL CGAL::CGAL_ImageIO)
+if(USVS_MESH3_PARALLEL)
+  target_link_libraries(usvs_segmentation PRIVATE CGAL::TBB_support)
+  target_compile_definitions(usvs_segmentation PRIVATE USVS_MESH3_PARALLEL)
+endif()
 
 usvs_stage(slicing slicing/plane_slicer.cpp)
 target_link_libraries(usvs_slicing PUBLIC usvs_core)
@@ -36,3 +47,9 @@ target_link_libraries(usvs_imaging PUBLIC usvs_core PRIVATE ${OpenCV_LIBS})
 
 usvs_stage(registration registration/registration.cpp)
 target_link_libraries(usvs_registration PUBLIC usvs_servo)
+
+# The ICP baseline: PCL's ICP behind a pimpl, in one translation unit (~25-45 s, 1.35 GB to compile).
+usvs_stage(icp registration/icp.cpp)
+# lz4: the batched queries use FLANN's headers directly, and they call LZ4 (index
+# serialisation); libflann's own dependency on it is not passed on to its users.
+target_link_libraries(usvs_icp PUBLIC usvs_core PRIVATE pcl_registration pcl_search pcl_kdtree pcl_common lz4)

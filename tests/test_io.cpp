@@ -2,6 +2,7 @@
 // of inside-out meshes, and bad input (each an InputError naming the file).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -113,7 +114,16 @@ TEST_F(MeshIo, RoundTripInEveryFormatKeepsFeatures) {
       moved = std::max(moved, std::sqrt(best));
     }
     EXPECT_LT(moved, 1e-5) << "largest vertex move " << moved << " mm";
-    expect_same_features(features_at(back, kPose), ref, L, 1e-6, ext);
+    const auto got = features_at(back, kPose);
+    expect_same_features(got, ref, L, 1e-6, ext);
+    double d_xy = 0, d_area = 0, d_alpha = 0;
+    for (std::size_t i = 0; i < got.size(); ++i) {
+      d_xy = std::max({d_xy, std::abs(got[i].xg - ref[i].xg), std::abs(got[i].yg - ref[i].yg)});
+      d_area = std::max(d_area, std::abs(got[i].area - ref[i].area) / ref[i].area);
+      d_alpha = std::max(d_alpha, std::abs(features::fold_angle(got[i].alpha - ref[i].alpha)));
+    }
+    std::printf("%s: largest vertex move %.3g mm; feature changes: centroid %.3g mm, area %.3g rel, alpha %.3g rad\n", ext, moved, d_xy,
+                d_area, d_alpha);
   }
 }
 

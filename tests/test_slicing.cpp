@@ -803,7 +803,8 @@ TEST(Slicing, AgreesWithCgalAtRandomPoses) {
     slicing::CgalReferenceSlicer cgal(c.mesh);
     const Vector3d lo = c.mesh.bbox_min(), hi = c.mesh.bbox_max(), mid = (lo + hi) / 2, half = (hi - lo) / 2;
     const double L = 2 * half.norm();
-    int cut = 0, multi = 0;
+    int cut = 0, multi = 0, holes = 0;
+    double worst = 0;  // largest |m_ij - m_ij(CGAL)| / (|area| L^(i+j))
     for (int i = 0; i < 100; ++i) {
       SCOPED_TRACE(std::string(c.name) + " pose " + std::to_string(i));
       const Pose T = make_pose(random_rotation(g), mid + 0.7 * half.cwiseProduct(Vector3d(u(g), u(g), u(g))));
@@ -813,7 +814,11 @@ TEST(Slicing, AgreesWithCgalAtRandomPoses) {
       ++cut;
       multi += a.loops.size() > 1;
       if (i % 10 == 0) check_structure(c.mesh, T, a);
-      expect_same_moments(moments::moments_of(a), moments::moments_of(b), L, 1e-9);
+      const auto Ma = moments::moments_of(a), Mb = moments::moments_of(b);
+      expect_same_moments(Ma, Mb, L, 1e-9);
+      for (int p = 0; p <= 3; ++p)
+        for (int q = 0; p + q <= 3; ++q)
+          worst = std::max(worst, std::abs(Ma.m[p][q] - Mb.m[p][q]) / (std::abs(Ma.area()) * std::pow(L, p + q)));
       // Loop by loop: the same signed areas (CGAL orients by nesting, we by the face normals).
       std::vector<double> sa, sb;
       for (const auto& l : a.loops) sa.push_back(signed_area(l));
@@ -821,7 +826,10 @@ TEST(Slicing, AgreesWithCgalAtRandomPoses) {
       std::sort(sa.begin(), sa.end());
       std::sort(sb.begin(), sb.end());
       for (std::size_t k = 0; k < sa.size(); ++k) EXPECT_NEAR(sa[k], sb[k], 1e-9 * L * L);
+      holes += int(std::count_if(sa.begin(), sa.end(), [](double x) { return x < 0; }));
     }
+    std::printf("%s vs CGAL: %d sections cut, %d with several loops, %d holes; largest relative moment difference %.3g\n", c.name,
+                cut, multi, holes, worst);
     EXPECT_GT(cut, 60) << c.name;
     if (std::string(c.name) == "torus") {
       EXPECT_GT(multi, 10) << "the torus poses should include several-loop sections";

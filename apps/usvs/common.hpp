@@ -26,5 +26,8 @@ inline int exit_status = 0;
 void add_features(CLI::App& app);
 void add_servo(CLI::App& app);
 void add_phantom(CLI::App& app);
+void add_mesh(CLI::App& app);
+void add_register(CLI::App& app);
+void add_table(CLI::App& app);
 
 }  // namespace usvs::app

@@ -14,6 +14,9 @@ int main(int argc, char** argv) {
   usvs::app::add_features(app);
   usvs::app::add_servo(app);
   usvs::app::add_phantom(app);
+  usvs::app::add_mesh(app);
+  usvs::app::add_register(app);
+  usvs::app::add_table(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

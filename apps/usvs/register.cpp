@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 
 #include "common.hpp"
 #include "report.hpp"
@@ -22,7 +23,7 @@ namespace fs = std::filesystem;
 
 namespace {
 struct RegisterArgs {
-  std::string case_file, method = "vvs", matrix = "full", features = "extended", out;
+  std::string case_file, method = "vvs", matrix = "full", features, out;
   int restarts = 4, max_iter = 500;
   double gain = 1.0, invariant_tolerance = 0.05;
   bool json = false;
@@ -111,16 +112,23 @@ core::TriMesh preop_mesh(const Case& c, json& info) {
   const json& p = c.need(c.j, "preop", "");
   if (p.contains("mesh")) return io::load_mesh(c.file(p, "mesh", "preop."));
   if (!p.contains("volume")) c.fail("'preop' needs 'mesh' or 'volume'");
-  const core::Volume v = io::load_volume(c.file(p, "volume", "preop."));
+  const std::string file = c.file(p, "volume", "preop.");
   const double iso = c.number(p, "iso", "preop."), facet = c.number(p, "facet_size", "preop.", 1.0);
   const bool below = p.value("below", false);
-  const auto t0 = std::chrono::steady_clock::now();
-  core::TriMesh m = segmentation::volume_to_mesh(v, iso, below, facet, [](const std::string& s) {
-    std::fprintf(stderr, "register: preop %s\n", s.c_str());
-  });
-  info["preop_mesh_ms"] = ms_since(t0);
-  info["preop_faces"] = m.faces.size();
-  return m;
+  // One segmentation per volume and settings, however many cases share it (usvs table).
+  static std::map<std::string, std::pair<core::TriMesh, double>> cache;
+  const std::string key = file + "|" + std::to_string(iso) + "|" + std::to_string(facet) + "|" + std::to_string(below);
+  if (!cache.count(key)) {
+    const core::Volume v = io::load_volume(file);
+    const auto t0 = std::chrono::steady_clock::now();
+    core::TriMesh m = segmentation::volume_to_mesh(v, iso, below, facet, [](const std::string& s) {
+      std::fprintf(stderr, "register: preop %s\n", s.c_str());
+    });
+    cache[key] = {std::move(m), ms_since(t0)};
+  }
+  info["preop_mesh_ms"] = cache[key].second;
+  info["preop_faces"] = cache[key].first.faces.size();
+  return cache[key].first;
 }
 
 // What the intraoperative probe sees: sections per plane (plane frames), and the data to
@@ -205,14 +213,21 @@ Intraop intraop_view(const Case& c) {
   return x;
 }
 
-void run(const RegisterArgs& a) {
+json register_case(const RegisterArgs& a) {
   if (a.method != "vvs" && a.method != "icp" && a.method != "icp-plane") throw core::InputError("--method must be vvs, icp or icp-plane");
   if (a.matrix != "full" && a.matrix != "simplified") throw core::InputError("--matrix must be full or simplified");
-  if (a.features != "paper" && a.features != "extended") throw core::InputError("--features must be paper or extended");
+  const std::string feats = a.features.empty() ? (a.matrix == "full" ? "extended" : "paper") : a.features;
+  if (feats != "paper" && feats != "extended") throw core::InputError("--features must be paper or extended");
+  if (feats == "extended" && a.matrix == "simplified")
+    throw core::InputError("--features extended needs --matrix full (the simplified matrix has no rows for the areas)");
   const Case c = read_case(a.case_file);
-  const core::Pose init = c.pose(c.need(c.j, "init", ""), "init");
   std::optional<core::Pose> truth;
   if (c.j.contains("truth")) truth = c.pose(c.j.at("truth"), "truth");
+  // "init_error" E (as Table I gives it) instead of "init": the start with E = init^-1 truth.
+  if (!c.j.contains("init") && c.j.contains("init_error") && !truth) c.fail("'init_error' needs 'truth'");
+  const core::Pose init = c.j.contains("init") || !c.j.contains("init_error")
+                              ? c.pose(c.need(c.j, "init", ""), "init")
+                              : core::Pose(*truth * c.pose(c.j.at("init_error"), "init_error").inverse());
 
   json info = json::object();
   const core::TriMesh mesh = preop_mesh(c, info);
@@ -231,12 +246,12 @@ void run(const RegisterArgs& a) {
     if (v0.missing >= 0) c.fail(std::string("at the initial pose the virtual probe's ") + features::plane_name(v0.missing) + " misses the preoperative object");
     servo::ServoOptions opt;
     opt.matrix = a.matrix == "full" ? servo::MatrixKind::full : servo::MatrixKind::simplified;
-    opt.features = a.features == "paper" ? servo::FeatureChoice::paper : servo::FeatureChoice::extended;
+    opt.features = feats == "paper" ? servo::FeatureChoice::paper : servo::FeatureChoice::extended;
     opt.restarts = a.restarts;
     opt.gain = a.gain;
     opt.max_iterations = a.max_iter;
     opt.invariant_tolerance = a.invariant_tolerance;
-    std::fprintf(stderr, "register: %zu preop faces; servoing (%s matrix, %s features)\n", mesh.faces.size(), a.matrix.c_str(), a.features.c_str());
+    std::fprintf(stderr, "register: %zu preop faces; servoing (%s matrix, %s features)\n", mesh.faces.size(), a.matrix.c_str(), feats.c_str());
     const registration::RegistrationResult r = registration::register_vvs(slicer, desired, init, opt);
     T_reg = r.servo.pose;
     ok = r.servo.success();
@@ -316,15 +331,20 @@ void run(const RegisterArgs& a) {
     }
     j["centroid_check"] = {{"along_z", d}, {"max_d_mm", worst}};
   }
-  exit_status = ok ? 0 : 1;
+  return j;
+}
+
+void run(const RegisterArgs& a) {
+  const json j = register_case(a);
+  exit_status = j["converged"].get<bool>() ? 0 : 1;
   if (a.json) {
     print_json(j);
     return;
   }
-  std::printf("%s: %s after %d iterations, %.2f ms (prepare %.2f ms)\n", a.method.c_str(), j["status"].get<std::string>().c_str(),
+  std::printf("%s: %s after %d iterations, %.2f ms (prepare %.2f ms)\n", j["method"].get<std::string>().c_str(), j["status"].get<std::string>().c_str(),
               j["iterations"].get<int>(), j["time_ms"].get<double>(), j["prepare_ms"].get<double>());
   std::printf("T_reg: %s\n", j["T_reg"].dump().c_str());
-  if (truth) {
+  if (j.contains("pose_error")) {
     std::printf("pose error: %.3f mm, %.3f deg (initial %.3f mm, %.3f deg)\n", j["pose_error"]["t_mm"].get<double>(),
                 j["pose_error"]["r_deg"].get<double>(), j["initial_pose_error"]["t_mm"].get<double>(),
                 j["initial_pose_error"]["r_deg"].get<double>());
@@ -336,13 +356,111 @@ void run(const RegisterArgs& a) {
 }
 }  // namespace
 
+namespace {
+struct TableArgs {
+  std::vector<std::string> cases;
+  std::string methods = "vvs-full,vvs-simplified,icp,icp-plane", title;
+  bool json = false, markdown = false;
+};
+
+void run_table(const TableArgs& t) {
+  std::vector<std::string> methods;
+  for (std::size_t p = 0, q; p <= t.methods.size(); p = q + 1) {
+    q = t.methods.find(',', p);
+    if (q == std::string::npos) q = t.methods.size();
+    const std::string m = t.methods.substr(p, q - p);
+    if (m != "vvs-full" && m != "vvs-simplified" && m != "icp" && m != "icp-plane")
+      throw core::InputError("--methods: unknown method '" + m + "' (vvs-full, vvs-simplified, icp, icp-plane)");
+    methods.push_back(m);
+  }
+  json all = json::object();
+  for (const auto& m : methods) {
+    RegisterArgs a;
+    a.method = m.rfind("vvs", 0) == 0 ? "vvs" : m;
+    a.matrix = m == "vvs-simplified" ? "simplified" : "full";
+    for (std::size_t i = 0; i < t.cases.size(); ++i) {
+      a.case_file = t.cases[i];
+      std::fprintf(stderr, "table: %s, case %zu/%zu (%s)\n", m.c_str(), i + 1, t.cases.size(), a.case_file.c_str());
+      json r = register_case(a);
+      if (!r.contains("pose_error")) throw core::InputError("case '" + a.case_file + "' has no 'truth': a table needs it");
+      all[m].push_back(r);
+    }
+  }
+  if (t.json) {
+    print_json(all);
+    return;
+  }
+  // The paper's form: initial and final error components per pose, then mean and sd.
+  const char* rows[6] = {"tx (mm)", "ty (mm)", "tz (mm)", "Rx (deg)", "Ry (deg)", "Rz (deg)"};
+  const bool md = t.markdown;
+  const std::string sep = md ? " | " : "  ";
+  if (!t.title.empty()) std::printf(md ? "### %s\n\n" : "%s\n", t.title.c_str());
+  for (const auto& m : methods) {
+    const json& rs = all[m];
+    std::printf(md ? "\n**%s**\n\n| error" : "\n%s\n%-9s", m.c_str(), md ? "" : "");
+    for (std::size_t i = 0; i < rs.size(); ++i) std::printf("%s%s%zu init%sfinal", sep.c_str(), md ? "pose " : "p", i + 1, sep.c_str());
+    std::printf(md ? " |\n|---" : "\n");
+    if (md) {
+      for (std::size_t i = 0; i < 2 * rs.size(); ++i) std::printf("|---:");
+      std::printf("|\n");
+    }
+    for (int r = 0; r < 6; ++r) {
+      std::printf(md ? "| %s" : "%-9s", rows[r]);
+      for (const auto& x : rs)
+        std::printf("%s%.2f%s%.2f", sep.c_str(), x["initial_pose_error"]["components"][r].get<double>(), sep.c_str(),
+                    x["pose_error"]["components"][r].get<double>());
+      std::printf(md ? " |\n" : "\n");
+    }
+    auto stats = [&](const char* key, const char* field) {
+      double s = 0, s2 = 0;
+      for (const auto& x : rs) {
+        const double v = x[key][field].get<double>();
+        s += v;
+        s2 += v * v;
+      }
+      const double n = double(rs.size()), mean = s / n;
+      return std::pair{mean, std::sqrt(std::max(0.0, s2 / n - mean * mean))};
+    };
+    const auto [mt, st] = stats("pose_error", "t_mm");
+    const auto [mr, sr] = stats("pose_error", "r_deg");
+    int ok = 0;
+    double ms = 0;
+    for (const auto& x : rs) {
+      ok += x["converged"].get<bool>();
+      ms += x["time_ms"].get<double>() / double(rs.size());
+    }
+    std::printf(md ? "\n" : "");
+    std::printf("%s: final error %.3f mm (sd %.3f), %.3f deg (sd %.3f); %d/%zu converged; mean time %.1f ms\n", m.c_str(), mt, st,
+                mr, sr, ok, rs.size(), ms);
+    if (rs[0].contains("pose_error_modulo_roll")) {
+      const auto [mt2, st2] = stats("pose_error_modulo_roll", "t_mm");
+      const auto [mr2, sr2] = stats("pose_error_modulo_roll", "r_deg");
+      std::printf(md ? "\n" : "");
+      std::printf("%s, with the unobservable roll about the object's axis factored out: %.3f mm (sd %.3f), %.3f deg (sd %.3f)\n",
+                  m.c_str(), mt2, st2, mr2, sr2);
+    }
+  }
+}
+}  // namespace
+
+void add_table(CLI::App& app) {
+  auto t = std::make_shared<TableArgs>();
+  CLI::App* sub = app.add_subcommand("table", "Run registration cases with several methods and print the paper's Table I");
+  sub->add_option("cases", t->cases, "case files with a truth")->required();
+  sub->add_option("--methods", t->methods, "comma-separated: vvs-full, vvs-simplified, icp, icp-plane")->capture_default_str();
+  sub->add_option("--title", t->title, "a title line");
+  sub->add_flag("--markdown", t->markdown, "print Markdown tables");
+  sub->add_flag("--json", t->json, "print every result as JSON");
+  sub->callback([t] { run_table(*t); });
+}
+
 void add_register(CLI::App& app) {
   auto a = std::make_shared<RegisterArgs>();
   CLI::App* sub = app.add_subcommand("register", "Register intraoperative images to preoperative data (case file, cli.md)");
   sub->add_option("case", a->case_file, "case file (JSON)")->required();
   sub->add_option("--method", a->method, "vvs (multi-plane virtual visual servoing), icp or icp-plane (PCL)")->capture_default_str();
   sub->add_option("--matrix", a->matrix, "full or simplified (vvs)")->capture_default_str();
-  sub->add_option("--features", a->features, "extended or paper (vvs; see usvs servo --help)")->capture_default_str();
+  sub->add_option("--features", a->features, "extended (default with --matrix full) or paper (vvs; see usvs servo --help)");
   sub->add_option("--restarts", a->restarts, "retries from perturbed starts when an attempt fails (vvs)")->capture_default_str();
   sub->add_option("--gain", a->gain, "lambda of eq. 1 (vvs)")->capture_default_str();
   sub->add_option("--max-iter", a->max_iter, "iteration limit")->capture_default_str();

@@ -25,7 +25,10 @@ void run(const ServoArgs& a) {
   if (a.matrix != "full" && a.matrix != "simplified") throw core::InputError("--matrix must be full or simplified");
   opt.matrix = a.matrix == "full" ? servo::MatrixKind::full : servo::MatrixKind::simplified;
   const bool multi = opt.probe == features::ProbeKind::multi;
-  const std::string feats = a.features.empty() ? (multi ? "extended" : "paper") : a.features;
+  // The extended set needs the full matrix (its area rows have no in-plane terms).
+  const std::string feats = a.features.empty() ? (multi && opt.matrix == servo::MatrixKind::full ? "extended" : "paper") : a.features;
+  if (feats == "extended" && opt.matrix == servo::MatrixKind::simplified)
+    throw core::InputError("--features extended needs --matrix full (the simplified matrix has no rows for the areas)");
   if (feats != "paper" && feats != "extended") throw core::InputError("--features must be paper or extended");
   opt.features = feats == "paper" ? servo::FeatureChoice::paper : servo::FeatureChoice::extended;
   opt.restarts = a.restarts >= 0 ? a.restarts : (multi ? 4 : 0);
@@ -103,8 +106,8 @@ void add_servo(CLI::App& app) {
   sub->add_option("--probe", a->probe, "multi or single")->capture_default_str();
   sub->add_option("--matrix", a->matrix, "full (eq. 9, mesh normals) or simplified (eq. 10)")->capture_default_str();
   sub->add_option("--features", a->features,
-                  "paper: the six of eq. 5 (single: of reference [8]); extended (multi default): first also yg1, xg2, yg2 and "
-                  "sqrt(area) of each plane (least squares), then the paper's six");
+                  "paper: the six of eq. 5 (single: of reference [8]); extended (default with the full matrix): first also "
+                  "yg1, xg2, yg2 and sqrt(area) of each plane (least squares), then the paper's six");
   sub->add_option("--restarts", a->restarts, "retries from perturbed starts when an attempt fails (default 4 multi, 0 single)");
   sub->add_option("--gain", a->gain, "lambda of eq. 1")->capture_default_str();
   sub->add_option("--max-iter", a->max_iter, "iteration limit")->capture_default_str();

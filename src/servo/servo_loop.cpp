@@ -181,6 +181,8 @@ ServoResult servo(slicing::PlaneSlicer& slicer, const core::Pose& T0, const Desi
     throw std::invalid_argument("the extended feature set needs the multi-plane probe");
   if (opt.matrix == MatrixKind::simplified && opt.probe != features::ProbeKind::multi)
     throw std::invalid_argument("the simplified matrix is defined for the multi-plane probe");
+  if (opt.matrix == MatrixKind::simplified && opt.features == FeatureChoice::extended)
+    throw std::invalid_argument("the extended features need the full matrix (the simplified one has no rows for the areas)");
   if (int(desired.view.planes.size()) != features::num_planes(opt.probe) || desired.view.missing >= 0)
     throw std::invalid_argument("the desired view does not match the probe or misses the object");
 

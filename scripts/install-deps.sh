@@ -2,7 +2,7 @@
 # Installs the Debian 12 packages usvs needs; skips the step when all are present.
 set -euo pipefail
 pkgs=(build-essential cmake pkg-config ccache
-      libeigen3-dev libcgal-dev libtbb-dev libpcl-dev libassimp-dev libopencv-dev
+      libeigen3-dev libcgal-dev libtbb-dev libpcl-dev libvtk9-dev zlib1g-dev libassimp-dev libopencv-dev
       libgtest-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev)
 missing=()
 for p in "${pkgs[@]}"; do

@@ -34,6 +34,16 @@ fs::path scratch() {
 }
 std::string file(const std::string& name) { return (scratch() / name).string(); }
 
+// Removes the scratch folder when the tests end.
+class Scratch : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(scratch(), ec);
+  }
+};
+[[maybe_unused]] const auto* const scratch_env = ::testing::AddGlobalTestEnvironment(new Scratch);
+
 void write_bytes(const std::string& path, const std::string& bytes) {
   std::ofstream f(path, std::ios::binary | std::ios::trunc);
   f.write(bytes.data(), std::streamsize(bytes.size()));
@@ -378,6 +388,14 @@ TEST(VolumeToMesh, BallHasTheSphereAreaAndVolume) {
   const core::TriMesh n = segmentation::volume_to_mesh(neg, -50, true, 1.0);
   EXPECT_TRUE(io::check_mesh(n).ok());
   EXPECT_NEAR(n.signed_volume() / vol, 1, 0.02);
+}
+
+TEST(VolumeToMesh, IsDeterministic) {
+  const core::Volume v = balls({{{0.3, -0.2, 0.1}, 6}}, Eigen::Vector3d::Constant(-8), Eigen::Vector3d::Constant(8), 0.5,
+                               Eigen::Matrix3d::Identity(), {0, 0, 0});
+  const core::TriMesh a = segmentation::volume_to_mesh(v, 50, false, 1.0), b = segmentation::volume_to_mesh(v, 50, false, 1.0);
+  ASSERT_EQ(a.faces, b.faces);
+  ASSERT_EQ(a.vertices, b.vertices);
 }
 
 TEST(VolumeToMesh, KeepsEveryPieceAndClosesAtTheBox) {

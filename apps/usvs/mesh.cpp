@@ -1,6 +1,9 @@
 // usvs mesh: segments a volume into a closed, outward-oriented surface mesh (cli.md).
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <numeric>
 
 #include "common.hpp"
@@ -39,6 +42,11 @@ std::size_t count_pieces(const core::TriMesh& m) {
 
 void run(const MeshArgs& a) {
   if (!(a.facet_size > 0)) throw core::InputError("mesh: --facet-size must be > 0");
+  // Refuse an output format before the work rather than after it.
+  std::string ext = std::filesystem::path(a.out).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  if (ext != ".ply" && ext != ".stl" && ext != ".obj" && ext != ".off")
+    throw core::InputError("mesh '" + a.out + "': unsupported extension (use .ply, .stl, .obj or .off)");
   const core::Volume v = io::load_volume(a.volume);
   std::fprintf(stderr, "mesh: %s: %d x %d x %d voxels of %.3g x %.3g x %.3g mm\n", a.volume.c_str(), v.size.x(), v.size.y(),
                v.size.z(), v.spacing.x(), v.spacing.y(), v.spacing.z());

@@ -25,7 +25,7 @@ namespace {
 struct RegisterArgs {
   std::string case_file, method = "vvs", matrix = "full", features, out;
   int restarts = 4, max_iter = 500;
-  double gain = 1.0, invariant_tolerance = 0.05;
+  double gain = 1.0, invariant_tolerance = 0.1, residual_tolerance = 0.05;
   bool json = false;
 };
 
@@ -251,6 +251,14 @@ json register_case(const RegisterArgs& a) {
     opt.gain = a.gain;
     opt.max_iterations = a.max_iter;
     opt.invariant_tolerance = a.invariant_tolerance;
+    opt.residual_tolerance = a.residual_tolerance;
+    // A body of revolution cannot show its roll: leave it alone and say so.
+    opt.symmetry = registration::revolution_axis(mesh);
+    if (opt.symmetry) {
+      j["roll_unobservable"] = true;
+      std::fprintf(stderr, "register: warning: the preoperative object is a body of revolution (axis %.3f %.3f %.3f): its roll about that axis cannot be registered; see pose_error_modulo_roll\n",
+                   opt.symmetry->direction.x(), opt.symmetry->direction.y(), opt.symmetry->direction.z());
+    }
     std::fprintf(stderr, "register: %zu preop faces; servoing (%s matrix, %s features)\n", mesh.faces.size(), a.matrix.c_str(), feats.c_str());
     const registration::RegistrationResult r = registration::register_vvs(slicer, desired, init, opt);
     T_reg = r.servo.pose;
@@ -466,6 +474,9 @@ void add_register(CLI::App& app) {
   sub->add_option("--max-iter", a->max_iter, "iteration limit")->capture_default_str();
   sub->add_option("--invariant-tolerance", a->invariant_tolerance,
                   "largest deviation of the unused invariants accepted at a feature match (image noise)")
+      ->capture_default_str();
+  sub->add_option("--residual-tolerance", a->residual_tolerance,
+                  "|s - s*| accepted as a match once it stops decreasing (image features never match exactly)")
       ->capture_default_str();
   sub->add_option("--out", a->out, "folder for iterations.csv, plane pictures and convergence.png (vvs)");
   sub->add_flag("--json", a->json, "print one JSON document on stdout");

@@ -7,6 +7,7 @@
 #include "report.hpp"
 #include "usvs/core/errors.hpp"
 #include "usvs/io/mesh_io.hpp"
+#include "usvs/registration/registration.hpp"
 #include "usvs/servo/servo_loop.hpp"
 
 namespace usvs::app {
@@ -40,7 +41,8 @@ void run(const ServoArgs& a) {
   opt.max_iterations = a.max_iter;
   const core::Pose T0 = core::parse_pose(a.start), TG = core::parse_pose(a.goal);
 
-  slicing::PlaneSlicer slicer(io::load_mesh(a.mesh));
+  const core::TriMesh mesh = io::load_mesh(a.mesh);
+  slicing::PlaneSlicer slicer(mesh);
   const servo::Desired desired = servo::desired_from_pose(slicer, opt.probe, TG);
   if (desired.view.missing >= 0)
     throw core::InputError(std::string("plane ") + features::plane_name(desired.view.missing) + " does not cut the object at the goal pose");
@@ -51,7 +53,10 @@ void run(const ServoArgs& a) {
 
   std::fprintf(stderr, "servo: %zu faces, probe %s, %s matrix, %s features\n", slicer.num_faces(), a.probe.c_str(),
                a.matrix.c_str(), feats.c_str());
-  const servo::ServoResult r = servo::servo(slicer, T0, desired, opt);
+  // A body of revolution: its roll is left alone, and the goal pose cannot be confirmed.
+  opt.symmetry = registration::revolution_axis(mesh);
+  servo::ServoResult r = servo::servo(slicer, T0, desired, opt);
+  if (opt.symmetry && r.status == servo::Status::converged) r.status = servo::Status::unobservable;
   const auto e0 = core::pose_error(T0, TG), e1 = core::pose_error(r.pose, TG);
   exit_status = r.success() ? 0 : 1;
   if (!r.unobservable.empty())

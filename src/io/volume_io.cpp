@@ -68,16 +68,20 @@ class CaptureWindow : public vtkOutputWindow {
  public:
   static CaptureWindow* New();
   vtkTypeMacro(CaptureWindow, vtkOutputWindow)
-  void DisplayText(const char* text) override { text_ += text ? text : ""; }
+  // Warnings, debug output and the rest: dropped.
+  void DisplayText(const char*) override {}
+  void DisplayWarningText(const char*) override {}
+  void DisplayGenericWarningText(const char*) override {}
+  void DisplayDebugText(const char*) override {}
   void DisplayErrorText(const char* text) override {
     ++errors_;
-    DisplayText(text);
+    errors_text_ += text ? text : "";
   }
   [[nodiscard]] int errors() const { return errors_; }
-  [[nodiscard]] const std::string& text() const { return text_; }
+  [[nodiscard]] const std::string& text() const { return errors_text_; }
 
  private:
-  std::string text_;
+  std::string errors_text_;
   int errors_ = 0;
 };
 vtkStandardNewMacro(CaptureWindow);

@@ -1,5 +1,6 @@
 #include "usvs/servo/servo_loop.hpp"
 
+#include <Eigen/QR>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <chrono>
@@ -80,6 +81,17 @@ std::vector<InvariantCheck> check_invariants(const features::View& v, const feat
 }  // namespace
 
 namespace {
+// An orthonormal basis (6 x 5) of the twists orthogonal to the probe's roll about the
+// object's axis of revolution: rotation a about the line through c, both in the probe frame,
+// is the twist (c x a, a).
+Eigen::MatrixXd complement_of_roll(const core::Pose& T, const RevolutionAxis& axis) {
+  const Eigen::Vector3d c = T.inverse() * axis.centre, a = T.linear().transpose() * axis.direction.normalized();
+  core::Vector6d roll;
+  roll << c.cross(a), a;
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(Eigen::MatrixXd(roll.normalized()));
+  return Eigen::MatrixXd(qr.householderQ()).rightCols(5);
+}
+
 // One run of eq. (1) with one feature set from T, appending to r.history (the paper's features
 // are recorded whatever the set). Leaves T at the last pose where every plane cut the object.
 Status run_phase(slicing::PlaneSlicer& slicer, core::Pose& T, const Desired& desired, const features::FeatureSet& set,
@@ -118,12 +130,18 @@ Status run_phase(slicing::PlaneSlicer& slicer, core::Pose& T, const Desired& des
       best = en;
       best_k = k;
     } else if (k - best_k > opt.stagnation_window) {
-      return Status::stagnated;
+      // Data that no pose matches exactly (features from images): a small residual is a match.
+      return en < opt.residual_tolerance ? Status::converged : Status::stagnated;
     }
     const Eigen::MatrixXd L = opt.matrix == MatrixKind::full ? features::interaction_full(v, set)
                                                              : features::interaction_simplified(v, set);
     if (!L.allFinite()) return Status::singular_matrix;
-    step = limit_step(control_law(L, e, opt.gain, opt.damping), max_t, max_r);
+    if (opt.symmetry) {
+      const Eigen::MatrixXd N = complement_of_roll(T, *opt.symmetry);
+      step = limit_step(N * control_law(L * N, e, opt.gain, opt.damping), max_t, max_r);
+    } else {
+      step = limit_step(control_law(L, e, opt.gain, opt.damping), max_t, max_r);
+    }
     // What is left of the error lies where the features barely see (the damped directions).
     if (step.head<3>().norm() + step.tail<3>().norm() * slicer.bbox_diagonal() < opt.step_tolerance * slicer.bbox_diagonal())
       return Status::converged;
@@ -150,14 +168,19 @@ ServoResult attempt(slicing::PlaneSlicer& slicer, const core::Pose& T0, const De
     r.invariants = check_invariants(v, desired.view, paper);
     if (r.status == Status::converged && r.invariants.front().deviation > opt.invariant_tolerance)
       r.status = Status::feature_alias;
-    // Observability at the result: singular values of the full matrix of all features used.
+    // Observability at the result: singular values of the full matrix of all features used
+    // (without the known roll, when there is one).
     const features::FeatureSet used = opt.features == FeatureChoice::extended ? features::extended_features() : paper;
-    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(features::interaction_full(v, used), Eigen::ComputeFullV);
+    const Eigen::MatrixXd L = features::interaction_full(v, used);
+    const Eigen::MatrixXd N = opt.symmetry ? complement_of_roll(r.pose, *opt.symmetry) : Eigen::MatrixXd::Identity(6, 6);
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(L * N, Eigen::ComputeFullV);
     r.singular_values = svd.singularValues();
-    const double smin = r.singular_values(5), smax = r.singular_values(0);
+    const int last = int(r.singular_values.size()) - 1;
+    const double smin = r.singular_values(last), smax = r.singular_values(0);
     r.condition_number = smin > 0 ? smax / smin : std::numeric_limits<double>::infinity();
+    if (opt.symmetry) r.unobservable = "rotation about the object's axis of revolution";
     if (!(smin > opt.damping * smax)) {
-      r.unobservable = describe_motion(svd.matrixV().col(5));
+      r.unobservable = describe_motion(N * svd.matrixV().col(last));
       // Converged, or stalled on the motion the features do not see, with all invariants matching.
       const bool match = r.invariants.front().deviation <= opt.invariant_tolerance;
       if (r.status == Status::converged || (r.status == Status::stagnated && match)) r.status = Status::unobservable;

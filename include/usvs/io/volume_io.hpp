@@ -16,6 +16,12 @@
 ///    scl_slope/scl_inter are applied.
 ///  - INRIMAGE: VX/VY/VZ and TX/TY/TZ (no orientation; a file with a rotation is refused).
 /// Any voxel type is converted to float. volumes/README.md says the same for users.
+///
+/// Nothing is printed: VTK's, metaio's and ImageIO's own messages are captured while a file is
+/// read or written (process-wide switches, so those reads and writes take a lock and run one
+/// at a time; std::cout and std::cerr are redirected meanwhile) and the first error becomes
+/// the InputError's text. Truncated data are detected here, not left to the readers (VTK
+/// 9.1 accepts a truncated .mha, .raw or .nii.gz silently).
 #include <string>
 
 #include "usvs/core/volume.hpp"

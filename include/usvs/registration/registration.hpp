@@ -29,9 +29,7 @@ struct RegistrationResult {
 
 /// A body of revolution: the axis (through `centre`, unit `axis`) of a mesh whose second
 /// moments of volume have two principal values within rel_tol; nullopt otherwise.
-struct Axis {
-  Eigen::Vector3d centre, direction;
-};
+using Axis = servo::RevolutionAxis;
 [[nodiscard]] std::optional<Axis> revolution_axis(const core::TriMesh& mesh, double rel_tol = 0.02);
 
 /// The pose error with the unobservable roll about `axis` (object frame) factored out: the

@@ -1,6 +1,7 @@
 #pragma once
 /// The visual servoing loop: drive a virtual probe on a mesh until its features match the
 /// desired ones (paper section II-III), with an honest account of how it ended.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,12 @@ struct Desired {
 /// The desired view from the mesh itself at a pose (the paper's simulation).
 [[nodiscard]] Desired desired_from_pose(slicing::PlaneSlicer& slicer, features::ProbeKind kind, const core::Pose& goal);
 
+/// The axis of a body of revolution, in the object frame: turning the object about it leaves
+/// every section unchanged.
+struct RevolutionAxis {
+  Eigen::Vector3d centre, direction;
+};
+
 struct ServoOptions {
   features::ProbeKind probe = features::ProbeKind::multi;
   MatrixKind matrix = MatrixKind::full;
@@ -42,7 +49,10 @@ struct ServoOptions {
   double gain = 1.0;          ///< lambda; one iteration is a step of dt = 1
   int max_iterations = 500;
   double tolerance = 1e-9;    ///< converged when |s - s*| (mm and rad mixed, as in s) is below,
-  double step_tolerance = 1e-10;  ///< or when a step moves less than this times the mesh size
+  double step_tolerance = 1e-10;  ///< or when a step moves less than this times the mesh size,
+  /// or when the error stopped decreasing below this (features from images, which no pose
+  /// matches exactly; 0 for exact data)
+  double residual_tolerance = 0;
   double max_step_mm = 0;     ///< step limit; 0: a tenth of the mesh's bounding-box diagonal
   double max_step_deg = 15;
   /// Damping of the pseudo-inverse (control_law), relative to the largest singular value; at
@@ -56,6 +66,10 @@ struct ServoOptions {
   int restarts = 0;
   double restart_mm = 5;
   double restart_deg = 30;
+  /// A known axis of revolution: the probe's roll about it is not driven (the twist is kept
+  /// orthogonal to it), so the loop converges on the five motions the features can see; the
+  /// result names the roll as unobservable.
+  std::optional<RevolutionAxis> symmetry;
   bool keep_history = true;
 };
 
@@ -88,7 +102,7 @@ struct ServoResult {
   core::Pose pose;           ///< the final pose
   std::vector<Iteration> history;  ///< of the attempt kept
   std::vector<InvariantCheck> invariants;  ///< sorted by deviation, largest first
-  Eigen::VectorXd singular_values;         ///< of the full matrix of all the features used, at the final pose
+  Eigen::VectorXd singular_values;         ///< of the full matrix of all the features used, at the final pose (5 with a symmetry: the roll left out)
   double condition_number = 0;
   std::string unobservable;  ///< the motion with a near-zero singular value, if any
   double ms_per_iteration = 0;

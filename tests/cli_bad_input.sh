@@ -108,6 +108,35 @@ bad servo_nan_start servo --mesh oct.off --start=0,0,nan,0,0,0 "$goal"
 bad servo_goal_misses servo --mesh oct.off "$start" --goal=0,0,-500,0,0,0
 bad servo_open_mesh servo --mesh open.off "$start" "$goal"
 
+# usvs register: bad case files (cli.md's format).
+case_with() {  # $1 file, $2 the case's JSON
+  printf '%s\n' "$2" > "$1"
+}
+ideal='"preop": {"mesh": "oct.off"}, "intraop": {"mesh": "oct.off", "probe_pose": [1, 2, 3, 10, 20, 30]}'
+case_with case_ok.json "{ $ideal, \"init\": [1.5, 2, 3, 12, 20, 30] }"
+case_with case_no_init.json "{ $ideal }"
+case_with case_bad_type.json "{ $ideal, \"init\": \"abc\" }"
+case_with case_short_pose.json "{ $ideal, \"init\": [1, 2] }"
+case_with case_no_preop_file.json '{ "preop": {"mesh": "nowhere.off"}, "intraop": {"mesh": "oct.off", "probe_pose": [0,0,0,0,0,0]}, "init": [0,0,0,0,0,0] }'
+case_with case_open_preop.json '{ "preop": {"mesh": "open.off"}, "intraop": {"mesh": "oct.off", "probe_pose": [0,0,0,0,0,0]}, "init": [0,0,0,0,0,0] }'
+case_with case_no_volume_file.json '{ "preop": {"volume": "nowhere.mha", "iso": 1}, "intraop": {"mesh": "oct.off", "probe_pose": [0,0,0,0,0,0]}, "init": [0,0,0,0,0,0] }'
+case_with case_no_image_file.json '{ "preop": {"mesh": "oct.off"}, "intraop": {"images": [{"plane": "US0", "file": "a.png", "spacing": [0.3, 0.3], "origin": [0, 0]}, {"plane": "US1", "file": "b.png", "spacing": [0.3, 0.3], "origin": [0, 0]}, {"plane": "US2", "file": "c.png", "spacing": [0.3, 0.3], "origin": [0, 0]}], "iso": 100}, "init": [0,0,0,0,0,0] }'
+case_with case_intraop_misses.json '{ "preop": {"mesh": "oct.off"}, "intraop": {"mesh": "oct.off", "probe_pose": [500,0,0,0,0,0]}, "init": [0,0,0,0,0,0] }'
+case_with case_init_misses.json "{ $ideal, \"init\": [0, 0, 500, 0, 0, 0] }"
+printf '{ "preop": ' > case_not_json.json
+bad register_missing_case register no_such_case.json
+bad register_not_json register case_not_json.json
+bad register_no_init register case_no_init.json
+bad register_bad_type register case_bad_type.json
+bad register_short_pose register case_short_pose.json
+bad register_no_preop_file register case_no_preop_file.json
+bad register_open_preop register case_open_preop.json
+bad register_no_volume_file register case_no_volume_file.json
+bad register_no_image_file register case_no_image_file.json
+bad register_intraop_misses register case_intraop_misses.json
+bad register_init_misses register case_init_misses.json
+bad register_bad_method register case_ok.json --method=bogus
+
 wait
 for name in "${good_cases[@]}"; do check_good "$name"; done
 grep -q '[0-9]\+\.[0-9]\+' version.out || fail "version: no version number in: $(cat version.out)"
@@ -115,7 +144,7 @@ grep -q -- '--mesh' help.out || fail "help: --mesh not described"
 grep -q -- '--pose' help.out || fail "help: --pose not described"
 head -c 1 features_ok.out | grep -q '{' || fail "features_ok: stdout is not a JSON document"
 for name in "${bad_cases[@]}"; do check_bad "$name"; done
-[ "${#bad_cases[@]}" -ge 19 ] || fail "only ${#bad_cases[@]} bad-input cases ran"
+[ "${#bad_cases[@]}" -ge 31 ] || fail "only ${#bad_cases[@]} bad-input cases ran"
 
 if [ "$failures" -ne 0 ]; then
   echo "$failures failure(s)" >&2

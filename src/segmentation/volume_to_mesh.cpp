@@ -100,11 +100,10 @@ core::TriMesh volume_to_mesh(const core::Volume& v, double iso, bool below, doub
     const CaptureCout capture;
     initialize_triangulation_from_gray_image(c3t3, domain, image, criteria, level, float());
     const std::string log = capture.text();
-    const auto at = log.find(" components were found");
+    const auto at = log.find(" components were found");  // "  N components were found."
     if (at != std::string::npos) {
-      const auto start = log.rfind('\n', at);
-      say("seeded " + log.substr(start == std::string::npos ? 0 : start + 1, at - (start == std::string::npos ? 0 : start + 1)) +
-          " connected pieces");
+      const auto start = log.find_last_not_of("0123456789", at - 1);
+      say("seeded " + log.substr(start + 1, at - start - 1) + " connected pieces");
     }
   }
   say("refining (facet size " + std::to_string(facet_size_mm) + " mm)");

@@ -218,10 +218,7 @@ ServoResult servo(slicing::PlaneSlicer& slicer, const core::Pose& T0, const Desi
   for (int i = 0; i < opt.restarts && res.status != Status::converged; ++i) {
     core::Vector6d d;
     for (int j = 0; j < 6; ++j) d(j) = u(rng) * (j < 3 ? opt.restart_mm : opt.restart_deg * M_PI / 180.0);
-    ServoOptions o = opt;
-    o.max_iterations = std::max(0, opt.max_iterations - total);
-    if (o.max_iterations == 0) break;
-    ServoResult r = attempt(slicer, T0 * core::exp_se3(d), desired, o);
+    ServoResult r = attempt(slicer, T0 * core::exp_se3(d), desired, opt);
     total += r.iterations;
     r.restarts = i + 1;
     if (better(r, res)) res = std::move(r);

@@ -47,7 +47,7 @@ struct ServoOptions {
   MatrixKind matrix = MatrixKind::full;
   FeatureChoice features = FeatureChoice::paper;
   double gain = 1.0;          ///< lambda; one iteration is a step of dt = 1
-  int max_iterations = 500;
+  int max_iterations = 500;  ///< per attempt
   double tolerance = 1e-9;    ///< converged when |s - s*| (mm and rad mixed, as in s) is below,
   double step_tolerance = 1e-10;  ///< or when a step moves less than this times the mesh size,
   /// or when the error stopped decreasing below this (features from images, which no pose

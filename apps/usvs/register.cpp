@@ -24,7 +24,7 @@ namespace fs = std::filesystem;
 namespace {
 struct RegisterArgs {
   std::string case_file, method = "vvs", matrix = "full", features, out;
-  int restarts = 8, max_iter = 500;
+  int restarts = 16, max_iter = 500;
   double gain = 1.0, invariant_tolerance = 0.1, residual_tolerance = 0.05;
   bool json = false;
 };

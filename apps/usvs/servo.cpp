@@ -32,7 +32,7 @@ void run(const ServoArgs& a) {
     throw core::InputError("--features extended needs --matrix full (the simplified matrix has no rows for the areas)");
   if (feats != "paper" && feats != "extended") throw core::InputError("--features must be paper or extended");
   opt.features = feats == "paper" ? servo::FeatureChoice::paper : servo::FeatureChoice::extended;
-  opt.restarts = a.restarts >= 0 ? a.restarts : (multi ? 8 : 0);
+  opt.restarts = a.restarts >= 0 ? a.restarts : (multi ? 16 : 0);
   if (opt.probe == features::ProbeKind::single && (opt.matrix == servo::MatrixKind::simplified || opt.features == servo::FeatureChoice::extended))
     throw core::InputError("--probe single takes --matrix full and --features paper only");
   if (!(a.gain > 0) || !(a.tolerance > 0) || a.max_iter < 0) throw core::InputError("--gain and --tolerance must be > 0, --max-iter >= 0");
@@ -113,7 +113,7 @@ void add_servo(CLI::App& app) {
   sub->add_option("--features", a->features,
                   "paper: the six of eq. 5 (single: of reference [8]); extended (default with the full matrix): first also "
                   "yg1, xg2, yg2 and sqrt(area) of each plane (least squares), then the paper's six");
-  sub->add_option("--restarts", a->restarts, "retries from perturbed starts when an attempt fails (default 8 multi, 0 single)");
+  sub->add_option("--restarts", a->restarts, "retries from perturbed starts when an attempt fails (default 16 multi, 0 single)");
   sub->add_option("--gain", a->gain, "lambda of eq. 1")->capture_default_str();
   sub->add_option("--max-iter", a->max_iter, "iteration limit")->capture_default_str();
   sub->add_option("--tolerance", a->tolerance, "stop when |s - s*| is below")->capture_default_str();

@@ -212,12 +212,14 @@ ServoResult servo(slicing::PlaneSlicer& slicer, const core::Pose& T0, const Desi
   const auto t_start = std::chrono::steady_clock::now();
   ServoResult res = attempt(slicer, T0, desired, opt);
   int total = res.iterations;
-  // Restarts from starts turned and shifted at random about T0 (deterministic sequence).
+  // Restarts from starts turned and shifted at random about T0, farther and farther
+  // (deterministic sequence).
   std::mt19937 rng(12345);
   std::uniform_real_distribution<double> u(-1, 1);
   for (int i = 0; i < opt.restarts && res.status != Status::converged; ++i) {
     core::Vector6d d;
-    for (int j = 0; j < 6; ++j) d(j) = u(rng) * (j < 3 ? opt.restart_mm : opt.restart_deg * M_PI / 180.0);
+    const double reach = double(i + 1) / opt.restarts;  // near starts first, then farther ones
+    for (int j = 0; j < 6; ++j) d(j) = reach * u(rng) * (j < 3 ? opt.restart_mm : opt.restart_deg * M_PI / 180.0);
     ServoResult r = attempt(slicer, T0 * core::exp_se3(d), desired, opt);
     total += r.iterations;
     r.restarts = i + 1;

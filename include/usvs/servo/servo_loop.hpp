@@ -61,11 +61,11 @@ struct ServoOptions {
   int stagnation_window = 60; ///< stagnated when the best error did not halve over this many iterations
   /// Invariant check at a feature match (see InvariantCheck): the largest deviation allowed.
   double invariant_tolerance = 1e-4;
-  /// When an attempt does not converge, retry from starts moved at random about T0 by up to
-  /// restart_mm and restart_deg on each axis; the best attempt is kept.
+  /// When an attempt does not converge, retry from starts moved at random about T0: restart
+  /// k of n by up to k/n of restart_mm and restart_deg on each axis. The best attempt is kept.
   int restarts = 0;
-  double restart_mm = 5;
-  double restart_deg = 30;
+  double restart_mm = 10;
+  double restart_deg = 60;
   /// A known axis of revolution: the probe's roll about it is not driven (the twist is kept
   /// orthogonal to it), so the loop converges on the five motions the features can see; the
   /// result names the roll as unobservable.

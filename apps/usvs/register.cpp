@@ -262,6 +262,16 @@ json register_case(const RegisterArgs& a) {
     std::fprintf(stderr, "register: %zu preop faces; servoing (%s matrix, %s features)\n", mesh.faces.size(), a.matrix.c_str(), feats.c_str());
     const registration::RegistrationResult r = registration::register_vvs(slicer, desired, init, opt);
     T_reg = r.servo.pose;
+    if (opt.symmetry) {
+      // The roll is not observable: of the poses that differ from the result by a turn about
+      // the axis, report the one nearest the initial pose (the user's roll is kept).
+      double roll = 0;
+      (void)registration::pose_error_modulo_roll(init, T_reg, *opt.symmetry, &roll);
+      core::Pose S = core::Pose::Identity();
+      S.linear() = Eigen::AngleAxisd(roll * M_PI / 180, opt.symmetry->direction).toRotationMatrix();
+      S.translation() = opt.symmetry->centre - S.linear() * opt.symmetry->centre;
+      T_reg = S * T_reg;
+    }
     ok = r.servo.success();
     j["status"] = servo::to_string(r.servo.status);
     j["iterations"] = r.servo.iterations;
@@ -419,6 +429,12 @@ void run_table(const TableArgs& t) {
                     x["pose_error"]["components"][r].get<double>());
       std::printf(md ? " |\n" : "\n");
     }
+    if (rs[0].contains("pose_error_modulo_roll"))  // a body of revolution: what can be registered
+      for (const char* f : {"t_mm", "r_deg"}) {
+        std::printf(md ? "| %s" : "%-9s", std::string(f) == "t_mm" ? "|t| w/o roll" : "angle w/o roll");
+        for (const auto& x : rs) std::printf("%s%s%.2f", sep.c_str(), sep.c_str(), x["pose_error_modulo_roll"][f].get<double>());
+        std::printf(md ? " |\n" : "\n");
+      }
     auto stats = [&](const char* key, const char* field) {
       double s = 0, s2 = 0;
       for (const auto& x : rs) {

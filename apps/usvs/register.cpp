@@ -25,7 +25,7 @@ namespace {
 struct RegisterArgs {
   std::string case_file, method = "vvs", matrix = "full", features, out;
   int restarts = 16, max_iter = 500;
-  double gain = 1.0, invariant_tolerance = 0.1, residual_tolerance = 0.05;
+  double gain = 1.0, invariant_tolerance = -1, residual_tolerance = -1;  // < 0: by the kind of intraop data
   bool json = false;
 };
 
@@ -250,8 +250,11 @@ json register_case(const RegisterArgs& a) {
     opt.restarts = a.restarts;
     opt.gain = a.gain;
     opt.max_iterations = a.max_iter;
-    opt.invariant_tolerance = a.invariant_tolerance;
-    opt.residual_tolerance = a.residual_tolerance;
+    // Features from images never match exactly and two segmentations differ by a few percent;
+    // a mesh sliced exactly matches to round-off (float vertex coordinates).
+    const bool images = !intra.mesh;
+    opt.invariant_tolerance = a.invariant_tolerance >= 0 ? a.invariant_tolerance : images ? 0.1 : 1e-3;
+    opt.residual_tolerance = a.residual_tolerance >= 0 ? a.residual_tolerance : images ? 0.05 : 1e-5;
     // A body of revolution cannot show its roll: leave it alone and say so.
     opt.symmetry = registration::revolution_axis(mesh);
     if (opt.symmetry) {
@@ -489,11 +492,10 @@ void add_register(CLI::App& app) {
   sub->add_option("--gain", a->gain, "lambda of eq. 1 (vvs)")->capture_default_str();
   sub->add_option("--max-iter", a->max_iter, "iteration limit")->capture_default_str();
   sub->add_option("--invariant-tolerance", a->invariant_tolerance,
-                  "largest deviation of the unused invariants accepted at a feature match (image noise)")
-      ->capture_default_str();
+                  "largest deviation of the unused invariants accepted at a feature match (default 0.1 for images, 1e-3 "
+                  "for an intraoperative mesh)");
   sub->add_option("--residual-tolerance", a->residual_tolerance,
-                  "|s - s*| accepted as a match once it stops decreasing (image features never match exactly)")
-      ->capture_default_str();
+                  "|s - s*| accepted as a match once it stops decreasing (default 0.05 for images, 1e-5 for a mesh)");
   sub->add_option("--out", a->out, "folder for iterations.csv, plane pictures and convergence.png (vvs)");
   sub->add_flag("--json", a->json, "print one JSON document on stdout");
   sub->callback([a] { run(*a); });

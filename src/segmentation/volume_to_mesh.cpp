@@ -1,6 +1,7 @@
 // Volumes -> surface meshes with CGAL Mesh_3 on a grey-level image: the only Mesh_3 unit.
 #include "usvs/segmentation/volume_to_mesh.hpp"
 
+#include <algorithm>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Image_3.h>
 #include <CGAL/ImageIO.h>
@@ -87,8 +88,13 @@ core::TriMesh volume_to_mesh(const core::Volume& v, double iso, bool below, doub
   const Domain domain = Domain::create_gray_image_mesh_domain(image, params::iso_value = level,
                                                               params::value_outside = level - 1.0,
                                                               params::relative_error_bound = 1e-5);
+  // For a labelled (two-valued) image the distance bound stays above half a voxel: below that
+  // it would chase the voxel staircase instead of the organ's surface.
+  const auto [lo, hi] = std::minmax_element(v.data.begin(), v.data.end());
+  const bool labelled = std::all_of(v.data.begin(), v.data.end(), [&](float x) { return x == *lo || x == *hi; });
+  const double distance = labelled ? std::max(facet_size_mm / 20, 0.5 * v.spacing.maxCoeff()) : facet_size_mm / 20;
   const Criteria criteria(params::facet_angle = 30, params::facet_size = facet_size_mm,
-                          params::facet_distance = facet_size_mm / 20, params::cell_radius_edge_ratio = 3);
+                          params::facet_distance = distance, params::cell_radius_edge_ratio = 3);
 
   // Seeds on every connected piece of the thresholded voxels (make_mesh_3's default seeding
   // shoots random rays and can miss small pieces).

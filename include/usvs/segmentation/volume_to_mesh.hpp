@@ -17,7 +17,9 @@ namespace usvs::segmentation {
 /// touches the box is closed along it. Every connected piece is kept (each seeded from its
 /// own voxels, so small ones are not missed); a cavity gives an inner, inward-facing shell.
 ///
-/// Mesh_3 surface criteria: facet_size = `facet_size_mm`, facet_distance = facet_size / 20,
+/// Mesh_3 surface criteria: facet_size = `facet_size_mm`, facet_distance = facet_size / 20
+/// (for a labelled, two-valued image at least half the largest voxel spacing, so that it
+/// does not chase the voxel staircase),
 /// facet_angle = 30 deg; manifold surface; no exude, no perturb (they only move tetrahedra).
 /// Sequential, hence deterministic, unless built with USVS_MESH3_PARALLEL.
 ///

@@ -136,6 +136,8 @@ bad register_no_image_file register case_no_image_file.json
 bad register_intraop_misses register case_intraop_misses.json
 bad register_init_misses register case_init_misses.json
 bad register_bad_method register case_ok.json --method=bogus
+bad study_bad_method study --mesh oct.off --methods=bogus
+bad study_open_mesh study --mesh open.off
 
 wait
 for name in "${good_cases[@]}"; do check_good "$name"; done
@@ -144,7 +146,7 @@ grep -q -- '--mesh' help.out || fail "help: --mesh not described"
 grep -q -- '--pose' help.out || fail "help: --pose not described"
 head -c 1 features_ok.out | grep -q '{' || fail "features_ok: stdout is not a JSON document"
 for name in "${bad_cases[@]}"; do check_bad "$name"; done
-[ "${#bad_cases[@]}" -ge 31 ] || fail "only ${#bad_cases[@]} bad-input cases ran"
+[ "${#bad_cases[@]}" -ge 33 ] || fail "only ${#bad_cases[@]} bad-input cases ran"
 
 if [ "$failures" -ne 0 ]; then
   echo "$failures failure(s)" >&2

@@ -29,5 +29,6 @@ void add_phantom(CLI::App& app);
 void add_mesh(CLI::App& app);
 void add_register(CLI::App& app);
 void add_table(CLI::App& app);
+void add_study(CLI::App& app);
 
 }  // namespace usvs::app

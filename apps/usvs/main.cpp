@@ -1,4 +1,5 @@
 // usvs: moment-based multi-plane ultrasound visual servoing and registration (cli.md).
+#include <filesystem>
 #include <iostream>
 
 #include "common.hpp"
@@ -17,12 +18,16 @@ int main(int argc, char** argv) {
   usvs::app::add_mesh(app);
   usvs::app::add_register(app);
   usvs::app::add_table(app);
+  usvs::app::add_study(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
   } catch (const usvs::core::InputError& e) {
+    std::cerr << "usvs: error: " << e.what() << std::endl;
+    return 2;
+  } catch (const std::filesystem::filesystem_error& e) {
     std::cerr << "usvs: error: " << e.what() << std::endl;
     return 2;
   } catch (const std::invalid_argument& e) {

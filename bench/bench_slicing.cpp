@@ -1,7 +1,8 @@
 // Benchmarks of the multi-plane section pipeline (docs/benchmarks.md):
 //   usvs's PlaneSlicer + moments against CGAL's Polygon_mesh_slicer + the same moments, for
 //   three planes (US0, US1, US2) and for US0 alone, one full servo iteration, and the
-//   per-mesh preparation of PlaneSlicer. Meshes: core::blob(20, 0.3, n), 20 n^2 faces, for
+//   per-mesh preparation of PlaneSlicer (and, for reference, three planes along a smooth path
+//   of small steps). Meshes: core::blob(20, 0.3, n), 20 n^2 faces, for
 //   n = 22, 71, 224 (about 10k, 100k and 1M faces). The probe pose moves every iteration: it
 //   cycles through 64 random poses near the blob's centre, at each of which all three planes
 //   cut the object. Before any timing, the usvs and CGAL sections are checked to agree at
@@ -31,6 +32,7 @@ constexpr int kNumPoses = 64;
 constexpr double kMaxOffsetMm = 3.0;    // probe origin within +-3 mm of the blob centre, per axis
 constexpr double kMaxAngleDeg = 45.0;   // rotation away from the identity, about a random axis
 constexpr double kLambda = 0.5;
+constexpr int kPathLength = 256;
 
 [[noreturn]] void fail(const char* what, int n, int pose, int plane, double a, double b) {
   std::fprintf(stderr, "usvs_bench: usvs and CGAL sections disagree (%s) for blob n=%d, pose %d, plane %s: %.17g vs %.17g\n",
@@ -44,8 +46,10 @@ struct Fixture {
   std::unique_ptr<slicing::PlaneSlicer> slicer;
   std::unique_ptr<slicing::CgalReferenceSlicer> cgal;
   std::vector<core::Pose> poses;
+  std::vector<core::Pose> path;  // a smooth closed path of small steps (servo-like), for BM_ThreePlanes_Usvs_SmallSteps
   double segments3 = 0;  // mean segments per 3-plane section over the poses
   double segments1 = 0;  // mean segments of US0
+  double segments_path = 0;  // mean segments per 3-plane section along `path`
   features::FeatureSet set = features::paper_features(features::ProbeKind::multi);
   Eigen::VectorXd s_star;  // the features at the identity pose (the servo's goal)
 
@@ -96,6 +100,23 @@ struct Fixture {
     }
     segments3 = double(seg3) / kNumPoses;
     segments1 = double(seg1) / kNumPoses;
+
+    // Steps of about 0.05 mm and at most 0.5 deg, as in a converging servo loop.
+    for (int k = 0; k < kPathLength; ++k) {
+      const double th = 2 * M_PI * k / kPathLength;
+      core::Pose T = core::Pose::Identity();
+      T.linear() = (Eigen::AngleAxisd(0.35 * std::sin(th), Eigen::Vector3d(1, 1, 0).normalized()) *
+                    Eigen::AngleAxisd(0.25 * std::cos(th), Eigen::Vector3d(0, 0.6, 0.8)))
+                       .toRotationMatrix();
+      T.translation() = 2.0 * Eigen::Vector3d(std::cos(th), std::sin(th), 0.5 * std::sin(2 * th));
+      features::observe(*slicer, features::ProbeKind::multi, T, view, false);
+      if (view.missing >= 0) {
+        std::fprintf(stderr, "usvs_bench: the small-step path misses the blob (n=%d)\n", n);
+        std::abort();
+      }
+      path.push_back(T);
+      for (const auto& p : view.planes) segments_path += double(p.section.num_segments()) / kPathLength;
+    }
   }
 };
 
@@ -121,6 +142,20 @@ void BM_ThreePlanes_Usvs(benchmark::State& state) {
     benchmark::ClobberMemory();
   }
   counters(state, f, f.segments3);
+}
+
+// Not one of the comparisons: the same as BM_ThreePlanes_Usvs along a smooth path of small
+// steps (as a servo loop moves), where consecutive sections touch mostly the same memory.
+void BM_ThreePlanes_Usvs_SmallSteps(benchmark::State& state) {
+  Fixture& f = fixture(int(state.range(0)));
+  features::View view;
+  std::size_t k = 0;
+  for (auto _ : state) {
+    features::observe(*f.slicer, features::ProbeKind::multi, f.path[k++ % kPathLength], view, false);
+    benchmark::DoNotOptimize(view.planes.data());
+    benchmark::ClobberMemory();
+  }
+  counters(state, f, f.segments_path);
 }
 
 void BM_ThreePlanes_CgalSlicer(benchmark::State& state) {
@@ -191,6 +226,7 @@ BENCHMARK(BM_OnePlane_Usvs) USVS_SIZES;
 BENCHMARK(BM_OnePlane_Cgal) USVS_SIZES;
 BENCHMARK(BM_ServoIteration) USVS_SIZES;
 BENCHMARK(BM_PrepareSlicer) USVS_SIZES;
+BENCHMARK(BM_ThreePlanes_Usvs_SmallSteps) USVS_SIZES;
 
 }  // namespace
 

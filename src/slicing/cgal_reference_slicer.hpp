@@ -1,6 +1,6 @@
 #pragma once
-/// CGAL's Polygon_mesh_slicer (its AABB tree built once), the reference for tests and
-/// benchmarks. Not part of the public API.
+/// CGAL's Polygon_mesh_slicer (its AABB tree built once, at the first query), the reference for
+/// tests and benchmarks. Not part of the public API.
 #include <memory>
 
 #include "usvs/core/contour.hpp"

@@ -1,5 +1,6 @@
 #include "common.hpp"
 
+#include <algorithm>
 #include <iostream>
 
 #include "usvs/core/errors.hpp"
@@ -35,5 +36,25 @@ features::ProbeKind parse_probe(const std::string& s) {
 }
 
 void print_json(const json& j) { std::cout << j.dump(2) << std::endl; }
+
+std::vector<std::string> split_list(const std::string& s, const std::vector<std::string>& allowed, const std::string& option) {
+  std::vector<std::string> out;
+  for (std::size_t p = 0, q; p <= s.size(); p = q + 1) {
+    q = s.find(',', p);
+    if (q == std::string::npos) q = s.size();
+    const std::string x = s.substr(p, q - p);
+    if (std::find(allowed.begin(), allowed.end(), x) == allowed.end()) {
+      std::string names;
+      for (const auto& a : allowed) names += (names.empty() ? "" : ", ") + a;
+      throw core::InputError(option + ": unknown value '" + x + "' (" + names + ")");
+    }
+    out.push_back(x);
+  }
+  return out;
+}
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
 
 }  // namespace usvs::app

@@ -2,7 +2,9 @@
 // Shared by the subcommands: poses, JSON, output.
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+#include <chrono>
 #include <string>
+#include <vector>
 
 #include "usvs/core/pose.hpp"
 #include "usvs/features/probe.hpp"
@@ -18,6 +20,11 @@ using nlohmann::json;
 [[nodiscard]] features::ProbeKind parse_probe(const std::string& s);
 /// JSON document to stdout (numbers in shortest round-trip form).
 void print_json(const json& j);
+/// "a,b,c" -> {"a", "b", "c"}, each checked against `allowed` (InputError naming `option`).
+[[nodiscard]] std::vector<std::string> split_list(const std::string& s, const std::vector<std::string>& allowed,
+                                                  const std::string& option);
+/// Milliseconds since t0.
+[[nodiscard]] double ms_since(std::chrono::steady_clock::time_point t0);
 
 /// Set by a subcommand: 1 when the work ran but did not succeed (cli.md).
 inline int exit_status = 0;

@@ -29,10 +29,6 @@ struct RegisterArgs {
   bool json = false;
 };
 
-double ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
-
 // The case file, checked key by key so that every fault names the file and the key.
 struct Case {
   std::string path;
@@ -385,15 +381,7 @@ struct TableArgs {
 };
 
 void run_table(const TableArgs& t) {
-  std::vector<std::string> methods;
-  for (std::size_t p = 0, q; p <= t.methods.size(); p = q + 1) {
-    q = t.methods.find(',', p);
-    if (q == std::string::npos) q = t.methods.size();
-    const std::string m = t.methods.substr(p, q - p);
-    if (m != "vvs-full" && m != "vvs-simplified" && m != "icp" && m != "icp-plane")
-      throw core::InputError("--methods: unknown method '" + m + "' (vvs-full, vvs-simplified, icp, icp-plane)");
-    methods.push_back(m);
-  }
+  const std::vector<std::string> methods = split_list(t.methods, {"vvs-full", "vvs-simplified", "icp", "icp-plane"}, "--methods");
   json all = json::object();
   for (const auto& m : methods) {
     RegisterArgs a;

@@ -10,12 +10,13 @@
 
 namespace usvs::app {
 
-namespace {
 void save_png(const std::string& path, const cv::Mat& img) {
   const std::string tmp = path + ".tmp.png";
   if (!cv::imwrite(tmp, img)) throw core::InputError("cannot write '" + path + "'");
   std::filesystem::rename(tmp, path);
 }
+
+namespace {
 
 std::vector<cv::Point> to_pixels(const core::Loop& l, const Eigen::Vector2d& lo, double scale) {
   std::vector<cv::Point> px;

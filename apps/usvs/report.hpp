@@ -6,7 +6,14 @@
 #include "usvs/features/probe.hpp"
 #include "usvs/servo/servo_loop.hpp"
 
+namespace cv {
+class Mat;
+}
+
 namespace usvs::app {
+
+/// Writes a PNG under a temporary name, then renames it.
+void save_png(const std::string& path, const cv::Mat& img);
 
 /// plane_<name>_<tag>.png for each plane of the view, with the desired contours over them.
 void write_plane_images(const std::string& dir, const std::string& tag, const features::View& current,

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "common.hpp"
+#include "report.hpp"
 #include "usvs/core/errors.hpp"
 #include "usvs/io/mesh_io.hpp"
 #include "usvs/registration/icp.hpp"
@@ -38,10 +39,6 @@ struct Outcome {
   double t = 0, r = 0, ms = 0;
   std::string status;
 };
-
-double ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // Truths at random orientations with the probe origin within a fifth of the object's size of
 // its centre, and starts moved by a random error of uniform magnitude up to t_max and r_max in
@@ -154,21 +151,12 @@ void write_plot(const std::string& path, const std::vector<std::string>& methods
     cv::polylines(img, pts, false, colours[mi % 5], 2, cv::LINE_AA);
     cv::putText(img, methods[mi], {W - 160, 50 + 20 * int(mi)}, cv::FONT_HERSHEY_SIMPLEX, 0.5, colours[mi % 5]);
   }
-  const std::string tmp = path + ".tmp.png";
-  if (!cv::imwrite(tmp, img)) throw core::InputError("cannot write '" + path + "'");
-  std::filesystem::rename(tmp, path);
+  save_png(path, img);
 }
 
 void run(const StudyArgs& a) {
-  std::vector<std::string> methods;
-  for (std::size_t p = 0, q; p <= a.methods.size(); p = q + 1) {
-    q = a.methods.find(',', p);
-    if (q == std::string::npos) q = a.methods.size();
-    const std::string x = a.methods.substr(p, q - p);
-    if (x != "vvs-full" && x != "vvs-simplified" && x != "single" && x != "icp" && x != "icp-plane")
-      throw core::InputError("--methods: unknown method '" + x + "' (vvs-full, vvs-simplified, single, icp, icp-plane)");
-    methods.push_back(x);
-  }
+  const std::vector<std::string> methods =
+      split_list(a.methods, {"vvs-full", "vvs-simplified", "single", "icp", "icp-plane"}, "--methods");
   if (a.n < 1 || !(a.t_max >= 0) || !(a.r_max >= 0) || !(a.success_t > 0) || !(a.success_r > 0))
     throw core::InputError("study: --n must be >= 1, the ranges >= 0 and the thresholds > 0");
   const core::TriMesh mesh = io::load_mesh(a.mesh);

@@ -17,7 +17,7 @@ namespace usvs::app {
 namespace {
 struct MeshArgs {
   std::string volume, out;
-  double iso = 0, facet_size = 1.0;
+  double iso = 0, facet_size = 0;  // 0: segmentation::default_facet_size
   bool below = false, json = false;
 };
 
@@ -41,7 +41,7 @@ std::size_t count_pieces(const core::TriMesh& m) {
 }
 
 void run(const MeshArgs& a) {
-  if (!(a.facet_size > 0)) throw core::InputError("mesh: --facet-size must be > 0");
+  if (!(a.facet_size >= 0)) throw core::InputError("mesh: --facet-size must be > 0");
   // Refuse an output format before the work rather than after it.
   std::string ext = std::filesystem::path(a.out).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
@@ -51,14 +51,15 @@ void run(const MeshArgs& a) {
   std::fprintf(stderr, "mesh: %s: %d x %d x %d voxels of %.3g x %.3g x %.3g mm\n", a.volume.c_str(), v.size.x(), v.size.y(),
                v.size.z(), v.spacing.x(), v.spacing.y(), v.spacing.z());
   const auto t0 = std::chrono::steady_clock::now();
-  const core::TriMesh m = segmentation::volume_to_mesh(v, a.iso, a.below, a.facet_size, [](const std::string& s) {
+  const double facet = a.facet_size > 0 ? a.facet_size : segmentation::default_facet_size(v);
+  const core::TriMesh m = segmentation::volume_to_mesh(v, a.iso, a.below, facet, [](const std::string& s) {
     std::fprintf(stderr, "mesh: %s\n", s.c_str());
   });
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   io::save_mesh(a.out, m);
   const std::size_t pieces = count_pieces(m);
   if (a.json)
-    print_json({{"out", a.out}, {"volume", a.volume}, {"iso", a.iso}, {"below", a.below}, {"facet_size_mm", a.facet_size},
+    print_json({{"out", a.out}, {"volume", a.volume}, {"iso", a.iso}, {"below", a.below}, {"facet_size_mm", facet},
                 {"vertices", m.vertices.size()}, {"faces", m.faces.size()}, {"pieces", pieces},
                 {"area_mm2", m.surface_area()}, {"volume_mm3", m.signed_volume()}, {"time_ms", ms}});
   else
@@ -74,7 +75,7 @@ void add_mesh(CLI::App& app) {
   sub->add_option("--iso", a->iso, "iso value: the object is where the value is above it")->required();
   sub->add_option("--out", a->out, "output mesh (.ply, .stl, .obj, .off)")->required();
   sub->add_flag("--below", a->below, "the object is where the value is below the iso value");
-  sub->add_option("--facet-size", a->facet_size, "largest facet size in mm (Mesh_3 facet_size; facet_distance is a twentieth of it); default 1");
+  sub->add_option("--facet-size", a->facet_size, "largest facet size in mm (Mesh_3 facet_size); default 1 mm, or two voxels where they are coarser");
   sub->add_flag("--json", a->json, "print one JSON document on stdout");
   sub->callback([a] { run(*a); });
 }

@@ -109,13 +109,15 @@ core::TriMesh preop_mesh(const Case& c, json& info) {
   if (p.contains("mesh")) return io::load_mesh(c.file(p, "mesh", "preop."));
   if (!p.contains("volume")) c.fail("'preop' needs 'mesh' or 'volume'");
   const std::string file = c.file(p, "volume", "preop.");
-  const double iso = c.number(p, "iso", "preop."), facet = c.number(p, "facet_size", "preop.", 1.0);
+  const double iso = c.number(p, "iso", "preop."), facet_given = c.number(p, "facet_size", "preop.", 0.0);
+  if (facet_given < 0) c.fail("'preop.facet_size' must be > 0");
   const bool below = p.value("below", false);
   // One segmentation per volume and settings, however many cases share it (usvs table).
   static std::map<std::string, std::pair<core::TriMesh, double>> cache;
-  const std::string key = file + "|" + std::to_string(iso) + "|" + std::to_string(facet) + "|" + std::to_string(below);
+  const std::string key = file + "|" + std::to_string(iso) + "|" + std::to_string(facet_given) + "|" + std::to_string(below);
   if (!cache.count(key)) {
     const core::Volume v = io::load_volume(file);
+    const double facet = facet_given > 0 ? facet_given : segmentation::default_facet_size(v);
     const auto t0 = std::chrono::steady_clock::now();
     core::TriMesh m = segmentation::volume_to_mesh(v, iso, below, facet, [](const std::string& s) {
       std::fprintf(stderr, "register: preop %s\n", s.c_str());

@@ -54,6 +54,8 @@ class CaptureCout {
 
 }  // namespace
 
+double default_facet_size(const core::Volume& v) { return std::max(1.0, 2 * v.spacing.maxCoeff()); }
+
 core::TriMesh volume_to_mesh(const core::Volume& v, double iso, bool below, double facet_size_mm,
                              const std::function<void(const std::string&)>& progress) {
   auto say = [&](const std::string& s) {

@@ -30,4 +30,9 @@ namespace usvs::segmentation {
 [[nodiscard]] core::TriMesh volume_to_mesh(const core::Volume& v, double iso, bool below, double facet_size_mm,
                                            const std::function<void(const std::string&)>& progress = {});
 
+/// The facet size used when none is given: 1 mm, or two voxels where they are coarser (finer
+/// facets add no information then, only time: an organ image of 438 x 353 x 165 voxels of
+/// 0.8 x 0.8 x 1.5 mm meshes in 1.7 s at 3 mm, 13 s at 1 mm).
+[[nodiscard]] double default_facet_size(const core::Volume& v);
+
 }  // namespace usvs::segmentation

@@ -55,7 +55,7 @@ void run(const MeshArgs& a) {
   const core::TriMesh m = segmentation::volume_to_mesh(v, a.iso, a.below, facet, [](const std::string& s) {
     std::fprintf(stderr, "mesh: %s\n", s.c_str());
   });
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const double ms = ms_since(t0);
   io::save_mesh(a.out, m);
   const std::size_t pieces = count_pieces(m);
   if (a.json)

@@ -73,8 +73,6 @@ struct Case {
       };
       if (!v.is_array()) fail("'" + name + "' must be 6 numbers (tx,ty,tz mm, rx,ry,rz deg) or a 4x4 matrix");
       take(v);
-      std::string s;
-      for (double d : x) s += std::to_string(d) + " ";
       if (x.size() != 6 && x.size() != 16) fail("'" + name + "' must be 6 numbers or 16 (4x4), not " + std::to_string(x.size()));
       for (double d : x)
         if (!std::isfinite(d)) fail("'" + name + "' has a number that is not finite");
@@ -289,14 +287,9 @@ json register_case(const RegisterArgs& a) {
       j["worst_invariant"] = {{"name", r.servo.invariants.front().name}, {"value", r.servo.invariants.front().value},
                               {"desired", r.servo.invariants.front().desired}, {"deviation", r.servo.invariants.front().deviation}};
     if (!a.out.empty()) {
-      fs::create_directories(a.out);
-      const auto set = features::paper_features(features::ProbeKind::multi);
       features::View end;
       features::observe(slicer, features::ProbeKind::multi, T_reg, end, false);
-      write_iterations_csv(a.out, r.servo, set, features::feature_vector(desired.view, set), truth ? &*truth : nullptr);
-      write_plane_images(a.out, "start", v0, desired.view);
-      write_plane_images(a.out, "end", end, desired.view);
-      write_convergence_plot(a.out, r.servo, set, truth ? &*truth : nullptr);
+      write_servo_report(a.out, r.servo, v0, end, desired.view, truth ? &*truth : nullptr);
     }
   } else {
     registration::IcpOptions o;

@@ -138,4 +138,14 @@ void write_iterations_csv(const std::string& dir, const servo::ServoResult& r, c
   std::filesystem::rename(tmp, path);
 }
 
+void write_servo_report(const std::string& dir, const servo::ServoResult& r, const features::View& start,
+                        const features::View& end, const features::View& desired, const core::Pose* truth) {
+  std::filesystem::create_directories(dir);
+  const features::FeatureSet set = features::paper_features(desired.kind);  // the history records these
+  write_iterations_csv(dir, r, set, features::feature_vector(desired, set), truth);
+  write_plane_images(dir, "start", start, desired);
+  write_plane_images(dir, "end", end, desired);
+  write_convergence_plot(dir, r, set, truth);
+}
+
 }  // namespace usvs::app

@@ -66,14 +66,9 @@ void run(const ServoArgs& a) {
                  r.invariants.front().name.c_str(), r.invariants.front().value, r.invariants.front().desired);
 
   if (!a.out.empty()) {
-    std::filesystem::create_directories(a.out);
-    const features::FeatureSet set = features::paper_features(opt.probe);  // the history records these
     features::View end;
     features::observe(slicer, opt.probe, r.pose, end, false);
-    write_iterations_csv(a.out, r, set, features::feature_vector(desired.view, set), &TG);
-    write_plane_images(a.out, "start", start, desired.view);
-    write_plane_images(a.out, "end", end, desired.view);
-    write_convergence_plot(a.out, r, set, &TG);
+    write_servo_report(a.out, r, start, end, desired.view, &TG);
   }
 
   json inv = json::array();

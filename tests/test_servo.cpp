@@ -146,11 +146,17 @@ TEST(Servo, BodyOfRevolutionRollIsUnobservable) {
   const core::Pose start = goal * core::pose_from_vector((core::Vector6d() << 1, -1, 0.5, 5, -5, 5).finished());
   servo::ServoOptions opt;
   opt.features = servo::FeatureChoice::extended;
+  // Without the axis the loop also drives the roll, which the facets make barely observable:
+  // it never claims convergence (the invariants or the singular values give the roll away).
   const servo::ServoResult r = servo::servo(slicer, start, servo::desired_from_pose(slicer, opt.probe, goal), opt);
-  EXPECT_EQ(r.status, servo::Status::unobservable) << servo::to_string(r.status);
-  ASSERT_FALSE(r.unobservable.empty());
-  EXPECT_NE(r.unobservable.find("rotation"), std::string::npos) << r.unobservable;
-  EXPECT_LT(r.singular_values(5), 1e-3 * r.singular_values(0));
+  EXPECT_TRUE(r.status == servo::Status::unobservable || r.status == servo::Status::feature_alias) << servo::to_string(r.status);
+  EXPECT_LT(r.singular_values(5), 1e-2 * r.singular_values(0));
+  // Given the axis, the roll is left alone and named; the other five motions converge.
+  opt.symmetry = servo::RevolutionAxis{Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitX()};
+  opt.invariant_tolerance = 1e-4;  // turned about its axis, the faceted egg's sections change by about 1e-5
+  const servo::ServoResult q = servo::servo(slicer, start, servo::desired_from_pose(slicer, opt.probe, goal), opt);
+  EXPECT_EQ(q.status, servo::Status::converged) << servo::to_string(q.status);
+  EXPECT_NE(q.unobservable.find("rotation about the object's axis"), std::string::npos) << q.unobservable;
   // The remaining pose error is (mostly) a turn about the egg's axis.
   const core::Pose E = r.pose.inverse() * goal;
   const Eigen::AngleAxisd aa(E.linear());

@@ -4,6 +4,7 @@
 
 #include "common.hpp"
 #include "usvs/core/errors.hpp"
+#include "usvs/core/shapes.hpp"
 #include "usvs/io/mesh_io.hpp"
 #include "usvs/io/volume_io.hpp"
 #include "usvs/phantoms/phantoms.hpp"
@@ -22,7 +23,8 @@ void write_mesh(const PhantomArgs& a) {
   core::TriMesh m;
   if (a.kind == "egg") m = phantoms::egg(a.resolution > 0 ? a.resolution : 32);
   else if (a.kind == "spheres") m = phantoms::four_spheres(a.resolution > 0 ? a.resolution : 24);
-  else throw core::InputError("phantom: --kind must be egg or spheres, not '" + a.kind + "'");
+  else if (a.kind == "blob") m = core::blob(20.0, 0.3, a.resolution > 0 ? a.resolution : 32);
+  else throw core::InputError("phantom: --kind must be egg, spheres or blob, not '" + a.kind + "'");
   io::save_mesh(a.out, m);
   if (a.json) print_json({{"out", a.out}, {"kind", a.kind}, {"vertices", m.vertices.size()}, {"faces", m.faces.size()},
                           {"volume_mm3", m.signed_volume()}, {"area_mm2", m.surface_area()}});
@@ -49,7 +51,7 @@ void write_volume(const PhantomArgs& a) {
 
 void run(const PhantomArgs& a) {
   if (a.out.empty()) throw core::InputError("phantom: --out is required");
-  if (a.kind.empty() == a.volume.empty()) throw core::InputError("phantom: give either --kind egg|spheres or --volume ct|us");
+  if (a.kind.empty() == a.volume.empty()) throw core::InputError("phantom: give either --kind egg|spheres|blob or --volume ct|us");
   if (!a.kind.empty()) write_mesh(a);
   else write_volume(a);
 }
@@ -59,12 +61,12 @@ void add_phantom(CLI::App& app) {
   auto a = std::make_shared<PhantomArgs>();
   CLI::App* sub = app.add_subcommand(
       "phantom", "Write a phantom mesh (the CIRS-055-like egg or the paper's four spheres) or a synthetic CT/US volume of the egg");
-  auto* kind = sub->add_option("--kind", a->kind, "mesh: egg (39 x 18 x 18 mm) or spheres (four-sphere union, paper III.C)");
+  auto* kind = sub->add_option("--kind", a->kind, "mesh: egg (39 x 18 x 18 mm), spheres (four-sphere union, paper III.C) or blob (asymmetric, about 54 x 40 x 32 mm)");
   auto* volume = sub->add_option("--volume", a->volume,
                                  "volume: ct (0.45 mm, HU-like, gel 20 / egg 120) or us (0.3 mm, 0-255, speckle, attenuation along y)");
   kind->excludes(volume);
   sub->add_option("--out", a->out, "output mesh (.ply, .stl, .obj, .off) or volume (.mha, .mhd, .nrrd, .nii, .nii.gz)")->required();
-  sub->add_option("--resolution", a->resolution, "mesh: geodesic frequency n (20 n^2 faces a sphere); default 32 (egg), 24 (spheres)");
+  sub->add_option("--resolution", a->resolution, "mesh: geodesic frequency n (20 n^2 faces a sphere); default 32 (egg, blob), 24 (spheres)");
   sub->add_option("--pose", a->pose, "volume: the egg's pose in the volume frame, tx,ty,tz,rx,ry,rz (mm, deg) or a 4x4 matrix; default identity");
   sub->add_option("--seed", a->seed, "volume: noise seed (default 1)");
   sub->add_flag("--json", a->json, "print one JSON document on stdout");

@@ -16,7 +16,8 @@ namespace {
 struct ServoArgs {
   std::string mesh, start, goal, probe = "multi", matrix = "full", features, out;
   double gain = 1.0, tolerance = 1e-9;
-  int max_iter = 500, restarts = -1;
+  int max_iter = 500, restarts = -1, search = 1000;
+  double search_mm = 25, search_deg = 90;
   bool json = false;
 };
 
@@ -32,7 +33,11 @@ void run(const ServoArgs& a) {
     throw core::InputError("--features extended needs --matrix full (the simplified matrix has no rows for the areas)");
   if (feats != "paper" && feats != "extended") throw core::InputError("--features must be paper or extended");
   opt.features = feats == "paper" ? servo::FeatureChoice::paper : servo::FeatureChoice::extended;
-  opt.restarts = a.restarts >= 0 ? a.restarts : (multi ? 16 : 0);
+  opt.restarts = a.restarts >= 0 ? a.restarts : (multi ? 32 : 0);
+  if (a.search < 0 || !(a.search_mm >= 0) || !(a.search_deg >= 0)) throw core::InputError("--search, --search-mm and --search-deg must be >= 0");
+  opt.search_samples = a.search;
+  opt.search_mm = a.search_mm;
+  opt.search_deg = a.search_deg;
   if (opt.probe == features::ProbeKind::single && (opt.matrix == servo::MatrixKind::simplified || opt.features == servo::FeatureChoice::extended))
     throw core::InputError("--probe single takes --matrix full and --features paper only");
   if (!(a.gain > 0) || !(a.tolerance > 0) || a.max_iter < 0) throw core::InputError("--gain and --tolerance must be > 0, --max-iter >= 0");
@@ -55,6 +60,7 @@ void run(const ServoArgs& a) {
                a.matrix.c_str(), feats.c_str());
   // A body of revolution: its roll is left alone, and the goal pose cannot be confirmed.
   opt.symmetry = registration::revolution_axis(mesh);
+  if (opt.symmetry) opt.invariant_tolerance = 1e-4;  // a faceted body's sections change a little as it turns
   servo::ServoResult r = servo::servo(slicer, T0, desired, opt);
   if (opt.symmetry && r.status == servo::Status::converged) r.status = servo::Status::unobservable;
   const auto e0 = core::pose_error(T0, TG), e1 = core::pose_error(r.pose, TG);
@@ -108,7 +114,10 @@ void add_servo(CLI::App& app) {
   sub->add_option("--features", a->features,
                   "paper: the six of eq. 5 (single: of reference [8]); extended (default with the full matrix): first also "
                   "yg1, xg2, yg2 and sqrt(area) of each plane (least squares), then the paper's six");
-  sub->add_option("--restarts", a->restarts, "retries from perturbed starts when an attempt fails (default 16 multi, 0 single)");
+  sub->add_option("--restarts", a->restarts, "retries from other starts when an attempt fails (default 32 multi, 0 single)");
+  sub->add_option("--search", a->search, "restart from the best of this many poses about the start (0: random restarts)")->capture_default_str();
+  sub->add_option("--search-mm", a->search_mm, "the search's range of translation (mm)")->capture_default_str();
+  sub->add_option("--search-deg", a->search_deg, "the search's range of rotation (deg)")->capture_default_str();
   sub->add_option("--gain", a->gain, "lambda of eq. 1")->capture_default_str();
   sub->add_option("--max-iter", a->max_iter, "iteration limit")->capture_default_str();
   sub->add_option("--tolerance", a->tolerance, "stop when |s - s*| is below")->capture_default_str();

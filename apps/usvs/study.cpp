@@ -24,8 +24,8 @@ namespace usvs::app {
 namespace {
 struct StudyArgs {
   std::string mesh, methods = "vvs-full,vvs-simplified,single,icp,icp-plane", out;
-  int n = 200;
-  double t_max = 25, r_max = 90, success_t = 1.0, success_r = 1.0;
+  int n = 200, restarts = 32, search = 1000;
+  double t_max = 25, r_max = 90, success_t = 1.0, success_r = 1.0, restart_mm = 10, restart_deg = 60, invariant_tolerance = 1e-6;
   unsigned seed = 1;
   bool json = false;
 };
@@ -73,7 +73,7 @@ std::vector<Trial> draw_trials(slicing::PlaneSlicer& slicer, const core::TriMesh
 }
 
 Outcome run_one(const std::string& method, slicing::PlaneSlicer& slicer, const registration::IcpTarget& target, const Trial& t,
-                double diagonal) {
+                double diagonal, const StudyArgs& a) {
   Outcome o;
   core::Pose T;
   if (method == "icp" || method == "icp-plane") {
@@ -94,12 +94,20 @@ Outcome run_one(const std::string& method, slicing::PlaneSlicer& slicer, const r
     opt.keep_history = false;
     if (method == "single") {
       opt.probe = features::ProbeKind::single;
+    } else if (method == "vvs-paper") {
+      // the paper's law exactly: its six features, the full matrix, one start
     } else if (method == "vvs-simplified") {
       opt.matrix = servo::MatrixKind::simplified;
     } else {
       opt.features = servo::FeatureChoice::extended;
-      opt.restarts = 16;
+      opt.restarts = a.restarts;
+      opt.restart_mm = a.restart_mm;
+      opt.restart_deg = a.restart_deg;
+      opt.search_samples = a.search;
+      opt.search_mm = a.t_max;
+      opt.search_deg = a.r_max;
     }
+    opt.invariant_tolerance = a.invariant_tolerance;
     const servo::Desired d = servo::desired_from_pose(slicer, opt.probe, t.truth);
     const auto t1 = std::chrono::steady_clock::now();
     const servo::ServoResult r = servo::servo(slicer, t.start, d, opt);
@@ -111,6 +119,15 @@ Outcome run_one(const std::string& method, slicing::PlaneSlicer& slicer, const r
   o.t = e.t_mm;
   o.r = e.r_deg;
   return o;
+}
+
+// A pose as "tx ty tz rx ry rz" (mm, deg), quoted for the CSV: `usvs servo --start/--goal` reads it
+// with commas.
+std::string pose_text(const core::Pose& T) {
+  const core::Vector6d v = core::pose_to_vector(T);
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "\"%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\"", v(0), v(1), v(2), v(3), v(4), v(5));
+  return buf;
 }
 
 double quantile(std::vector<double> v, double q) {
@@ -136,7 +153,7 @@ void write_plot(const std::string& path, const std::vector<std::string>& methods
     const int y = H - m - (H - m - 30) * k / 4;
     cv::putText(img, std::to_string(25 * k) + "%", {5, y + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0));
   }
-  const cv::Scalar colours[] = {{200, 0, 0}, {0, 150, 0}, {0, 0, 200}, {200, 0, 200}, {0, 150, 150}};
+  const cv::Scalar colours[] = {{200, 0, 0}, {0, 150, 0}, {0, 0, 200}, {200, 0, 200}, {0, 150, 150}, {0, 110, 220}};
   for (std::size_t mi = 0; mi < methods.size(); ++mi) {
     std::vector<int> ok(bins, 0), all(bins, 0);
     for (std::size_t i = 0; i < trials.size(); ++i) {
@@ -148,15 +165,15 @@ void write_plot(const std::string& path, const std::vector<std::string>& methods
     std::vector<cv::Point> pts;
     for (int b = 0; b < bins; ++b)
       if (all[b]) pts.emplace_back(m + int((W - 170 - m) * (b + 0.5) / bins), H - m - int((H - m - 30) * double(ok[b]) / all[b]));
-    cv::polylines(img, pts, false, colours[mi % 5], 2, cv::LINE_AA);
-    cv::putText(img, methods[mi], {W - 160, 50 + 20 * int(mi)}, cv::FONT_HERSHEY_SIMPLEX, 0.5, colours[mi % 5]);
+    cv::polylines(img, pts, false, colours[mi % 6], 2, cv::LINE_AA);
+    cv::putText(img, methods[mi], {W - 160, 50 + 20 * int(mi)}, cv::FONT_HERSHEY_SIMPLEX, 0.5, colours[mi % 6]);
   }
   save_png(path, img);
 }
 
 void run(const StudyArgs& a) {
   const std::vector<std::string> methods =
-      split_list(a.methods, {"vvs-full", "vvs-simplified", "single", "icp", "icp-plane"}, "--methods");
+      split_list(a.methods, {"vvs-full", "vvs-paper", "vvs-simplified", "single", "icp", "icp-plane"}, "--methods");
   if (a.n < 1 || !(a.t_max >= 0) || !(a.r_max >= 0) || !(a.success_t > 0) || !(a.success_r > 0))
     throw core::InputError("study: --n must be >= 1, the ranges >= 0 and the thresholds > 0");
   const core::TriMesh mesh = io::load_mesh(a.mesh);
@@ -174,7 +191,7 @@ void run(const StudyArgs& a) {
     const registration::IcpTarget target(mesh, 0.5);
     for (std::size_t job; (job = next++) < total;) {
       const std::size_t mi = job / trials.size(), i = job % trials.size();
-      res[mi][i] = run_one(methods[mi], s, target, trials[i], diagonal);
+      res[mi][i] = run_one(methods[mi], s, target, trials[i], diagonal, a);
       const std::size_t d = ++done;
       std::lock_guard<std::mutex> lock(print);
       const int width = 40, filled = int(width * d / total);
@@ -207,12 +224,13 @@ void run(const StudyArgs& a) {
     {
       std::ofstream f(tmp);
       f.precision(10);
-      f << "run,method,initial_t_mm,initial_r_deg,final_t_mm,final_r_deg,success,status,time_ms\n";
+      f << "run,method,initial_t_mm,initial_r_deg,final_t_mm,final_r_deg,success,status,time_ms,truth,start\n";
       for (std::size_t mi = 0; mi < methods.size(); ++mi)
         for (std::size_t i = 0; i < trials.size(); ++i) {
           const auto& o = res[mi][i];
           f << i << ',' << methods[mi] << ',' << trials[i].t0 << ',' << trials[i].r0 << ',' << o.t << ',' << o.r << ','
-            << (o.t < a.success_t && o.r < a.success_r) << ',' << o.status << ',' << o.ms << '\n';
+            << (o.t < a.success_t && o.r < a.success_r) << ',' << o.status << ',' << o.ms << ',' << pose_text(trials[i].truth)
+            << ',' << pose_text(trials[i].start) << '\n';
         }
       if (!f) throw core::InputError("cannot write '" + csv + "'");
     }
@@ -242,10 +260,16 @@ void add_study(CLI::App& app) {
   sub->add_option("--n", a->n, "number of random trials")->capture_default_str();
   sub->add_option("--t-max", a->t_max, "largest initial translation error (mm)")->capture_default_str();
   sub->add_option("--r-max", a->r_max, "largest initial rotation error (deg)")->capture_default_str();
-  sub->add_option("--methods", a->methods, "comma-separated: vvs-full, vvs-simplified, single, icp, icp-plane")->capture_default_str();
+  sub->add_option("--methods", a->methods, "comma-separated: vvs-full, vvs-paper, vvs-simplified, single, icp, icp-plane")->capture_default_str();
   sub->add_option("--success-t", a->success_t, "success: final translation error below (mm)")->capture_default_str();
   sub->add_option("--success-r", a->success_r, "success: final rotation error below (deg)")->capture_default_str();
   sub->add_option("--seed", a->seed, "random seed")->capture_default_str();
+  sub->add_option("--restarts", a->restarts, "vvs-full: retries from perturbed starts when an attempt fails")->capture_default_str();
+  sub->add_option("--search", a->search, "vvs-full: restart from the best of this many poses within the ranges")->capture_default_str();
+  sub->add_option("--restart-mm", a->restart_mm, "vvs-full: largest restart shift per axis (mm)")->capture_default_str();
+  sub->add_option("--restart-deg", a->restart_deg, "vvs-full: largest restart turn per axis (deg)")->capture_default_str();
+  sub->add_option("--invariant-tolerance", a->invariant_tolerance, "vvs: largest deviation of the unused invariants at a match")
+      ->capture_default_str();
   sub->add_option("--out", a->out, "folder for study.csv and success.png");
   sub->add_flag("--json", a->json, "print one JSON document on stdout");
   sub->callback([a] { run(*a); });

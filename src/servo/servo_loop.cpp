@@ -179,11 +179,14 @@ ServoResult attempt(slicing::PlaneSlicer& slicer, const core::Pose& T0, const De
     const double smin = r.singular_values(last), smax = r.singular_values(0);
     r.condition_number = smin > 0 ? smax / smin : std::numeric_limits<double>::infinity();
     if (opt.symmetry) r.unobservable = "rotation about the object's axis of revolution";
-    if (!(smin > opt.damping * smax)) {
+    if (!(smin > opt.observability * smax)) {
       r.unobservable = describe_motion(N * svd.matrixV().col(last));
-      // Converged, or stalled on the motion the features do not see, with all invariants matching.
+      // Features matched (the invariants cannot tell poses apart along that motion either: a
+      // faceted body of revolution's roll changes them a little), or stalled on the motion the
+      // features do not see with all invariants matching.
       const bool match = r.invariants.front().deviation <= opt.invariant_tolerance;
-      if (r.status == Status::converged || (r.status == Status::stagnated && match)) r.status = Status::unobservable;
+      if (r.status == Status::converged || r.status == Status::feature_alias || (r.status == Status::stagnated && match))
+        r.status = Status::unobservable;
     }
   }
   return r;
@@ -196,6 +199,54 @@ bool better(const ServoResult& a, const ServoResult& b) {
   const double da = a.invariants.empty() ? 1e300 : a.invariants.front().deviation;
   const double db = b.invariants.empty() ? 1e300 : b.invariants.front().deviation;
   return da < db;
+}
+
+// The starts of the restarts. Without a search: restart k of n moved at random about T0 by up
+// to k/n of restart_mm and restart_deg on each axis (near starts first). With one: the
+// search_samples poses drawn about T0 within search_mm and search_deg, ranked by the error of
+// the extended features (angles weighted by the section's size, so that all rows are lengths),
+// best first; those where a plane misses the object are left out.
+std::vector<core::Pose> restart_poses(slicing::PlaneSlicer& slicer, const core::Pose& T0, const Desired& desired,
+                                      const ServoOptions& opt) {
+  std::mt19937 rng(12345);
+  std::uniform_real_distribution<double> u(-1, 1), m(0, 1);
+  std::vector<core::Pose> out;
+  if (opt.search_samples <= 0) {
+    for (int i = 0; i < opt.restarts; ++i) {
+      core::Vector6d d;
+      const double reach = double(i + 1) / opt.restarts;
+      for (int j = 0; j < 6; ++j) d(j) = reach * u(rng) * (j < 3 ? opt.restart_mm : opt.restart_deg * M_PI / 180.0);
+      out.push_back(T0 * core::exp_se3(d));
+    }
+    return out;
+  }
+  const features::FeatureSet set = features::extended_features();
+  const Eigen::VectorXd s_star = features::feature_vector(desired.view, set);
+  Eigen::VectorXd w(set.size());
+  for (std::size_t i = 0; i < set.size(); ++i)
+    w(Eigen::Index(i)) = set[i].feature == features::Feature::alpha ? std::sqrt(desired.view.planes[set[i].plane].features.area) : 1.0;
+  std::vector<std::pair<double, core::Pose>> ranked;
+  features::View v;
+  auto unit = [&] { Eigen::Vector3d x; do x = Eigen::Vector3d(u(rng), u(rng), u(rng)); while (x.squaredNorm() > 1 || x.squaredNorm() < 1e-6); return x.normalized(); };
+  for (int i = 0; i < opt.search_samples; ++i) {
+    core::Pose T = T0;
+    T.translation() += T0.linear() * (unit() * opt.search_mm * m(rng));
+    T.linear() = T0.linear() * Eigen::AngleAxisd(opt.search_deg * M_PI / 180 * m(rng), unit()).toRotationMatrix();
+    features::observe(slicer, opt.probe, T, v, false);
+    if (v.missing >= 0) continue;
+    const Eigen::VectorXd e = features::feature_error(set, features::feature_vector(v, set), s_star);
+    ranked.emplace_back(e.cwiseProduct(w).norm(), T);
+  }
+  std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  // Diverse starts: a candidate near one already taken (a tenth of the ranges) is passed over.
+  for (std::size_t i = 0; i < ranked.size() && int(out.size()) < opt.restarts; ++i) {
+    const bool near = std::any_of(out.begin(), out.end(), [&](const core::Pose& S) {
+      const core::PoseError e = core::pose_error(ranked[i].second, S);
+      return e.t_mm < 0.1 * opt.search_mm && e.r_deg < 0.1 * opt.search_deg;
+    });
+    if (!near) out.push_back(ranked[i].second);
+  }
+  return out;
 }
 }  // namespace
 
@@ -212,17 +263,12 @@ ServoResult servo(slicing::PlaneSlicer& slicer, const core::Pose& T0, const Desi
   const auto t_start = std::chrono::steady_clock::now();
   ServoResult res = attempt(slicer, T0, desired, opt);
   int total = res.iterations;
-  // Restarts from starts turned and shifted at random about T0, farther and farther
-  // (deterministic sequence).
-  std::mt19937 rng(12345);
-  std::uniform_real_distribution<double> u(-1, 1);
-  for (int i = 0; i < opt.restarts && res.status != Status::converged; ++i) {
-    core::Vector6d d;
-    const double reach = double(i + 1) / opt.restarts;  // near starts first, then farther ones
-    for (int j = 0; j < 6; ++j) d(j) = reach * u(rng) * (j < 3 ? opt.restart_mm : opt.restart_deg * M_PI / 180.0);
-    ServoResult r = attempt(slicer, T0 * core::exp_se3(d), desired, opt);
+  const std::vector<core::Pose> starts =
+      res.status == Status::converged ? std::vector<core::Pose>{} : restart_poses(slicer, T0, desired, opt);
+  for (std::size_t i = 0; i < starts.size() && res.status != Status::converged; ++i) {
+    ServoResult r = attempt(slicer, starts[i], desired, opt);
     total += r.iterations;
-    r.restarts = i + 1;
+    r.restarts = int(i) + 1;
     if (better(r, res)) res = std::move(r);
   }
   res.iterations = total;

@@ -55,17 +55,25 @@ struct ServoOptions {
   double residual_tolerance = 0;
   double max_step_mm = 0;     ///< step limit; 0: a tenth of the mesh's bounding-box diagonal
   double max_step_deg = 15;
-  /// Damping of the pseudo-inverse (control_law), relative to the largest singular value; at
-  /// the end a singular value below it names an unobservable motion.
-  double damping = 1e-3;
+  /// Damping of the pseudo-inverse (control_law), relative to the largest singular value:
+  /// small, so that poorly observable motions (condition numbers of 1e3-4e3 occur on the four
+  /// spheres) still reach the goal (1e-3 and 1e-4 stalled some of them).
+  double damping = 1e-6;
+  /// At the end, a singular value below this times the largest names an unobservable motion.
+  double observability = 1e-3;
   int stagnation_window = 60; ///< stagnated when the best error did not halve over this many iterations
   /// Invariant check at a feature match (see InvariantCheck): the largest deviation allowed.
-  double invariant_tolerance = 1e-4;
+  double invariant_tolerance = 1e-6;
   /// When an attempt does not converge, retry from starts moved at random about T0: restart
   /// k of n by up to k/n of restart_mm and restart_deg on each axis. The best attempt is kept.
   int restarts = 0;
   double restart_mm = 10;
   double restart_deg = 60;
+  /// Restarts from the best of this many poses drawn about T0 within search_mm and search_deg
+  /// (ranked by the extended features' error) instead of the random sequence above; 0: none.
+  int search_samples = 0;
+  double search_mm = 25;
+  double search_deg = 90;
   /// A known axis of revolution: the probe's roll about it is not driven (the twist is kept
   /// orthogonal to it), so the loop converges on the five motions the features can see; the
   /// result names the roll as unobservable.

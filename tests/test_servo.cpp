@@ -161,7 +161,9 @@ TEST(Servo, BodyOfRevolutionRollIsUnobservable) {
   const core::Pose E = r.pose.inverse() * goal;
   const Eigen::AngleAxisd aa(E.linear());
   const Eigen::Vector3d axis_in_probe = r.pose.linear().transpose() * Eigen::Vector3d::UnitX();
-  if (aa.angle() > 1e-3) EXPECT_GT(std::abs(aa.axis().dot(axis_in_probe)), 0.99);
+  if (aa.angle() > 1e-3) {
+    EXPECT_GT(std::abs(aa.axis().dot(axis_in_probe)), 0.99);
+  }
 }
 
 TEST(Servo, RejectsADesiredViewThatMisses) {

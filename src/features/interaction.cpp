@@ -1,16 +1,35 @@
 #include "usvs/features/interaction.hpp"
 
 #include <cmath>
+#include <limits>
 
 namespace usvs::features {
 
 namespace {
-// 3-point Gauss-Legendre on [0, 1]: exact for the degree-4 integrands needed here.
-constexpr double kNode[3] = {0.5 - 0.3872983346207417, 0.5, 0.5 + 0.3872983346207417};
-constexpr double kWeight[3] = {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0};
+// Gauss-Legendre rules on [0, 1]: 2 points are exact for the integrands of degree 3 (all rows
+// but phi2's), 3 points for degree 4 (phi2).
+constexpr double kNode2[2] = {0.5 - 0.28867513459481287, 0.5 + 0.28867513459481287};
+constexpr double kWeight2[2] = {0.5, 0.5};
+constexpr double kNode3[3] = {0.5 - 0.3872983346207417, 0.5, 0.5 + 0.3872983346207417};
+constexpr double kWeight3[3] = {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0};
+
+// Adds to S[a][b] (a + b <= D) the integral over segment (A, A + D) of x^a y^b sigma, by the
+// Q-point rule.
+template <int Deg, int Q>
+void accumulate(double (&S)[5][5], const Eigen::Vector2d& A, const Eigen::Vector2d& D, double sigma, const double* node,
+                const double* weight) {
+  for (int q = 0; q < Q; ++q) {
+    const double x = A.x() + node[q] * D.x(), y = A.y() + node[q] * D.y();
+    double xp = weight[q] * sigma;
+    for (int a = 0; a <= Deg; ++a, xp *= x) {
+      double t = xp;
+      for (int b = 0; a + b <= Deg; ++b, t *= y) S[a][b] += t;
+    }
+  }
+}
 }  // namespace
 
-PlaneInteraction interaction_of(const core::Section& s, const moments::Moments& M) {
+PlaneInteraction interaction_of(const core::Section& s, const moments::Moments& M, bool with_phi2) {
   const auto& mu = M.mu;
   const double xg = M.xg(), yg = M.yg(), m00 = M.m[0][0];
 
@@ -26,14 +45,8 @@ PlaneInteraction interaction_of(const core::Section& s, const moments::Moments& 
         if (nxy2 < 1e-24) continue;
         const Eigen::Vector2d A = l.points[i] - Eigen::Vector2d(xg, yg), D = l.points[(i + 1) % k] - l.points[i];
         const double sigma = n.z() * (n.x() * D.y() - n.y() * D.x()) / nxy2;
-        for (int q = 0; q < 3; ++q) {
-          const double x = A.x() + kNode[q] * D.x(), y = A.y() + kNode[q] * D.y(), w = kWeight[q] * sigma;
-          double xp = w;
-          for (int a = 0; a <= 4; ++a, xp *= x) {
-            double t = xp;
-            for (int b = 0; a + b <= 4; ++b, t *= y) S[a][b] += t;
-          }
-        }
+        if (with_phi2) accumulate<4, 3>(S, A, D, sigma, kNode3, kWeight3);
+        else accumulate<3, 2>(S, A, D, sigma, kNode2, kWeight2);
       }
     }
 
@@ -69,6 +82,10 @@ PlaneInteraction interaction_of(const core::Section& s, const moments::Moments& 
   const Row6 LD = 2 * d * (L20 - L02) + 8 * mu[1][1] * L11;
   L.phi1 = (Delta * LN - N * LD) / (Delta * Delta);
 
+  if (!with_phi2) {
+    L.phi2.setConstant(std::numeric_limits<double>::quiet_NaN());
+    return L;
+  }
   const Row6 L30 = L_mu(3, 0), L21 = L_mu(2, 1), L12 = L_mu(1, 2), L03 = L_mu(0, 3);
   const double A = mu[3][0] - 3 * mu[1][2], B = 3 * mu[2][1] - mu[0][3];
   const double C = mu[3][0] + mu[1][2], E = mu[2][1] + mu[0][3];

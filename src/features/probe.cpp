@@ -20,10 +20,11 @@ core::Pose probe_T_plane(int i) {
 }
 
 namespace {
-void finish(PlaneView& p, bool interaction) {
+// phi2 is a feature of the single-plane set only.
+void finish(PlaneView& p, bool interaction, ProbeKind kind) {
   p.moments = moments::moments_of(p.section);
   p.features = features_of(p.moments);
-  if (interaction) p.interaction = interaction_of(p.section, p.moments);
+  if (interaction) p.interaction = interaction_of(p.section, p.moments, kind == ProbeKind::single);
 }
 
 void find_missing(View& view) {
@@ -38,7 +39,7 @@ void observe(slicing::PlaneSlicer& slicer, ProbeKind kind, const core::Pose& O_T
   view.planes.resize(num_planes(kind));
   for (int i = 0; i < num_planes(kind); ++i) {
     slicer.slice(O_T_P * probe_T_plane(i), view.planes[i].section);
-    finish(view.planes[i], interaction);
+    finish(view.planes[i], interaction, kind);
   }
   find_missing(view);
 }
@@ -49,7 +50,7 @@ void observe_sections(ProbeKind kind, std::vector<core::Section> sections, View&
   view.planes.resize(sections.size());
   for (std::size_t i = 0; i < sections.size(); ++i) {
     view.planes[i].section = std::move(sections[i]);
-    finish(view.planes[i], true);
+    finish(view.planes[i], true, kind);
   }
   find_missing(view);
 }

@@ -19,6 +19,8 @@ struct PlaneInteraction {
 /// from the moments; out-of-plane columns from each segment's normal n (section 2-3):
 /// the contour integrals of g * sigma, sigma = n_z (n_x dy - n_y dx) / (n_x^2 + n_y^2),
 /// exact for a polygon cut from a triangle mesh.
-[[nodiscard]] PlaneInteraction interaction_of(const core::Section& s, const moments::Moments& M);
+/// Without `with_phi2`, phi2's row (which alone needs the order-4 integrals) is left NaN and
+/// the integrals take a 2-point instead of a 3-point rule: about half the work.
+[[nodiscard]] PlaneInteraction interaction_of(const core::Section& s, const moments::Moments& M, bool with_phi2 = true);
 
 }  // namespace usvs::features

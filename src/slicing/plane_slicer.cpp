@@ -2,9 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
 #include <limits>
-#include <numeric>
+#include <new>
 #include <stdexcept>
+
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 #if defined(__GNUC__) || defined(__clang__)
 #define USVS_PREFETCH(p) __builtin_prefetch(p)
@@ -34,6 +40,46 @@ constexpr int kPrev[3] = {2, 0, 1};  // (k + 2) % 3
 // about the outward normal, goes down through the plane; -1 if the plane misses the face.
 constexpr int kEnter[8] = {-1, 0, 1, 1, 2, 0, 2, -1};
 
+// Large arrays on transparent huge pages (2 MB, given on madvise): the slicer's arrays are
+// built once and then read at random, so 4 KB pages cost a page fault each while building and
+// many TLB misses while slicing (docs/benchmarks.md).
+template <class T>
+struct HugePages {
+  using value_type = T;
+  static constexpr std::size_t kHuge = std::size_t(2) << 20;
+  HugePages() = default;
+  template <class U>
+  HugePages(const HugePages<U>&) {}
+  T* allocate(std::size_t n) {
+    const std::size_t bytes = n * sizeof(T);
+    if (bytes < kHuge) return static_cast<T*>(::operator new(bytes));
+    const std::size_t size = (bytes + kHuge - 1) / kHuge * kHuge;
+    void* p = std::aligned_alloc(kHuge, size);
+    if (!p) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+    (void)madvise(p, size, MADV_HUGEPAGE);  // a hint: without it, ordinary pages
+#endif
+    return static_cast<T*>(p);
+  }
+  void deallocate(T* p, std::size_t n) {
+    if (n * sizeof(T) < kHuge) ::operator delete(p);
+    else std::free(p);
+  }
+  template <class U>
+  bool operator==(const HugePages<U>&) const { return true; }
+  template <class U>
+  bool operator!=(const HugePages<U>&) const { return false; }
+};
+template <class T>
+using Array = std::vector<T, HugePages<T>>;
+
+// A face in the hierarchy build: its centroid (single precision: only the split depends on it)
+// kept with it, so that partitioning reads contiguous memory.
+struct Item {
+  float c[3];
+  int face;
+};
+
 float round_up(double x) {
   const float f = float(x);
   return double(f) >= x ? f : std::nextafter(f, std::numeric_limits<float>::infinity());
@@ -41,45 +87,74 @@ float round_up(double x) {
 }  // namespace
 
 struct PlaneSlicer::Data {
-  std::vector<Eigen::Vector3d> vertices;     // numbered in order of first use by `tri`
-  std::vector<std::array<int, 3>> tri;       // faces in hierarchy order
-  std::vector<std::array<int, 3>> across;    // across edge k = (tri[k], tri[k+1]): 4 * face + the edge's index there
-  std::vector<Eigen::Vector3d> normal;       // unit outward face normals
-  std::vector<Node> nodes;
+  Array<Eigen::Vector3d> vertices;     // numbered in order of first use by `tri`
+  Array<std::array<int, 3>> tri;       // faces in hierarchy order
+  Array<std::array<int, 3>> across;    // across edge k = (tri[k], tri[k+1]): 4 * face + the edge's index there
+  Array<Eigen::Vector3d> normal;       // unit outward face normals
+  Array<Node> nodes;
   double diagonal = 0;
   double scale = 0;  // the largest |vertex|: with |plane offset|, the size of rounding errors in distances
 
-  int build(std::vector<int>& order, int begin, int end, const std::vector<Eigen::Vector3d>& centroid,
-            const core::TriMesh& mesh) {
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo, clo = lo, chi = hi;
-    for (int i = begin; i < end; ++i) {
-      for (int v : mesh.faces[order[i]]) {
-        lo = lo.cwiseMin(mesh.vertices[v]);
-        hi = hi.cwiseMax(mesh.vertices[v]);
-      }
-      clo = clo.cwiseMin(centroid[order[i]]);
-      chi = chi.cwiseMax(centroid[order[i]]);
-    }
+  // Builds the subtree over items[begin, end) and returns its node (nodes in preorder: children
+  // after parents). Split at the middle of the centroids' longest extent (one partition pass);
+  // at the median instead when that leaves a side empty or below depth 40 (the depth, hence
+  // the slice's stack, stays bounded). The boxes come later (set_boxes), once the faces are
+  // stored in this order.
+  int build(Array<Item>& items, int begin, int end, int depth = 0) {
     const int id = int(nodes.size());
-    const Eigen::Vector3d center = (lo + hi) / 2, half = (hi - lo) / 2;
-    Node node{{}, {}, begin, end - begin};
-    for (int k = 0; k < 3; ++k) {
-      node.center[k] = float(center[k]);
-      node.half[k] = round_up(half[k] + std::abs(center[k] - double(node.center[k])));
-    }
-    nodes.push_back(node);
-    if (id == 0) diagonal = 2 * half.norm();
+    nodes.push_back(Node{{}, {}, begin, end - begin});
     if (end - begin <= kLeafSize) return id;
-    int axis;
-    (chi - clo).maxCoeff(&axis);
-    const int mid = (begin + end) / 2;
-    std::nth_element(order.begin() + begin, order.begin() + mid, order.begin() + end,
-                     [&](int a, int b) { return centroid[a][axis] < centroid[b][axis]; });
+    float clo[3] = {1e30f, 1e30f, 1e30f}, chi[3] = {-1e30f, -1e30f, -1e30f};
+    for (int i = begin; i < end; ++i)
+      for (int k = 0; k < 3; ++k) {
+        clo[k] = std::min(clo[k], items[i].c[k]);
+        chi[k] = std::max(chi[k], items[i].c[k]);
+      }
+    int axis = 0;
+    for (int k = 1; k < 3; ++k)
+      if (chi[k] - clo[k] > chi[axis] - clo[axis]) axis = k;
+    const float split = (clo[axis] + chi[axis]) / 2;
+    int mid = depth < 40 ? int(std::partition(items.begin() + begin, items.begin() + end,
+                                              [&](const Item& a) { return a.c[axis] < split; }) -
+                               items.begin())
+                         : begin;
+    if (mid == begin || mid == end) {
+      mid = (begin + end) / 2;
+      std::nth_element(items.begin() + begin, items.begin() + mid, items.begin() + end,
+                       [axis](const Item& a, const Item& b) { return a.c[axis] < b.c[axis]; });
+    }
     nodes[id].count = 0;
-    build(order, begin, mid, centroid, mesh);
-    const int right = build(order, mid, end, centroid, mesh);
-    nodes[id].first = right;
+    build(items, begin, mid, depth + 1);
+    nodes[id].first = build(items, mid, end, depth + 1);
     return id;
+  }
+
+  // The boxes, children first: a leaf's exact box from its vertices, an inner node's the union of
+  // its children's; stored in single precision, rounded outwards.
+  void set_boxes() {
+    Array<Eigen::Vector3d> lo(nodes.size()), hi(nodes.size());
+    for (std::size_t i = nodes.size(); i-- > 0;) {
+      const Node& n = nodes[i];
+      if (n.count > 0) {
+        lo[i] = hi[i] = vertices[tri[n.first][0]];
+        for (int f = n.first; f < n.first + n.count; ++f)
+          for (int v : tri[f]) {
+            lo[i] = lo[i].cwiseMin(vertices[v]);
+            hi[i] = hi[i].cwiseMax(vertices[v]);
+          }
+      } else {
+        lo[i] = lo[i + 1].cwiseMin(lo[n.first]);
+        hi[i] = hi[i + 1].cwiseMax(hi[n.first]);
+      }
+    }
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      const Eigen::Vector3d center = (lo[i] + hi[i]) / 2, half = (hi[i] - lo[i]) / 2;
+      for (int k = 0; k < 3; ++k) {
+        nodes[i].center[k] = float(center[k]);
+        nodes[i].half[k] = round_up(half[k] + std::abs(center[k] - double(nodes[i].center[k])));
+      }
+    }
+    diagonal = (hi[0] - lo[0]).norm();
   }
 };
 
@@ -93,25 +168,23 @@ PlaneSlicer::PlaneSlicer(const core::TriMesh& mesh) {
   auto d = std::make_shared<Data>();
 
   // Hierarchy over face centroids; faces are stored in its leaf order for locality.
-  std::vector<Eigen::Vector3d> centroid(nf);
+  Array<Item> items(nf);
   for (std::size_t f = 0; f < nf; ++f) {
     const auto& [a, b, c] = mesh.faces[f];
-    centroid[f] = (mesh.vertices[a] + mesh.vertices[b] + mesh.vertices[c]) / 3.0;
+    const Eigen::Vector3f g = ((mesh.vertices[a] + mesh.vertices[b] + mesh.vertices[c]) / 3.0).cast<float>();
+    items[f] = Item{{g.x(), g.y(), g.z()}, int(f)};
   }
-  std::vector<int> order(nf);
-  std::iota(order.begin(), order.end(), 0);
   d->nodes.reserve(4 * nf / kLeafSize + 2);
-  d->build(order, 0, int(nf), centroid, mesh);
+  d->build(items, 0, int(nf));
 
   // Faces in hierarchy order; vertices renumbered in order of first use by them, so that
   // neighbouring faces' vertices are near in memory too (unused vertices are dropped).
   d->tri.resize(nf);
   d->normal.resize(nf);
-  std::vector<int> renumber(nv, -1);
+  Array<int> renumber(nv, -1);
   d->vertices.reserve(nv);
   for (std::size_t i = 0; i < nf; ++i) {
-    d->tri[i] = mesh.faces[order[i]];
-    d->normal[i] = mesh.face_normal(order[i]);
+    d->tri[i] = mesh.faces[items[i].face];
     for (int& v : d->tri[i]) {
       if (renumber[v] < 0) {
         renumber[v] = int(d->vertices.size());
@@ -122,29 +195,48 @@ PlaneSlicer::PlaneSlicer(const core::TriMesh& mesh) {
     }
   }
 
-  // Face adjacency: the two half-edges of an undirected edge, opposite in direction.
-  struct HalfEdge {
-    int lo, hi, face, k;
-    bool operator<(const HalfEdge& o) const { return lo != o.lo ? lo < o.lo : hi != o.hi ? hi < o.hi : face < o.face; }
-  };
-  std::vector<HalfEdge> he;
-  he.reserve(3 * nf);
-  for (std::size_t f = 0; f < nf; ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int a = d->tri[f][k], b = d->tri[f][kNext[k]];
-      he.push_back({std::min(a, b), std::max(a, b), int(f), k});
+  for (std::size_t i = 0; i < nf; ++i) {  // as TriMesh::face_normal, on the same vertex order
+    const auto& [a, b, c] = d->tri[i];
+    const Eigen::Vector3d n = (d->vertices[b] - d->vertices[a]).cross(d->vertices[c] - d->vertices[a]);
+    const double len = n.norm();
+    d->normal[i] = len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero();
+  }
+  d->set_boxes();
+
+  // Face adjacency: edge k = (a, b) of face f is shared with the one face g that has the edge
+  // reversed, (b, a): among the faces around a (vertex -> corners, by counting sort), the
+  // outgoing edge a -> b of f meets the incoming edge b -> a of g.
+  const std::size_t nv2 = d->vertices.size();
+  Array<int> first(nv2 + 1, 0), corner(3 * nf);  // corner: 4 * face + the vertex's index there
+  for (const auto& t : d->tri)
+    for (int v : t) ++first[v + 1];
+  for (std::size_t v = 0; v < nv2; ++v) first[v + 1] += first[v];
+  {
+    Array<int> fill(first.begin(), first.end() - 1);
+    for (std::size_t f = 0; f < nf; ++f)
+      for (int j = 0; j < 3; ++j) corner[fill[d->tri[f][j]]++] = int(4 * f + j);
+  }
+  d->across.resize(nf);
+  std::vector<int> next, prev, edge;  // around the current vertex a: per corner, a -> next, prev -> a
+  for (std::size_t a = 0; a < nv2; ++a) {
+    next.clear(), prev.clear(), edge.clear();
+    for (int i = first[a]; i < first[a + 1]; ++i) {
+      const int g = corner[i] >> 2, l = corner[i] & 3;
+      next.push_back(d->tri[g][kNext[l]]);
+      prev.push_back(d->tri[g][kPrev[l]]);
+      edge.push_back(4 * g + kPrev[l]);  // g's edge kPrev[l] is prev -> a
     }
-  std::sort(he.begin(), he.end());
-  d->across.assign(nf, {-1, -1, -1});
-  for (std::size_t i = 0; i < he.size();) {
-    std::size_t j = i;
-    while (j < he.size() && he[j].lo == he[i].lo && he[j].hi == he[i].hi) ++j;
-    const bool pair = j - i == 2 && d->tri[he[i].face][he[i].k] != d->tri[he[i + 1].face][he[i + 1].k];
-    if (!pair)
-      throw std::invalid_argument("PlaneSlicer: mesh is not closed, manifold and consistently oriented");
-    d->across[he[i].face][he[i].k] = 4 * he[i + 1].face + he[i + 1].k;
-    d->across[he[i + 1].face][he[i + 1].k] = 4 * he[i].face + he[i].k;
-    i = j;
+    for (std::size_t i = 0; i < next.size(); ++i) {
+      int found = -1, reverse = 0, same = 0;
+      for (std::size_t m = 0; m < next.size(); ++m) {
+        if (prev[m] == next[i]) found = edge[m], ++reverse;
+        same += next[m] == next[i];  // i itself, or another a -> b
+      }
+      if (reverse != 1 || same != 1)
+        throw std::invalid_argument("PlaneSlicer: mesh is not closed, manifold and consistently oriented");
+      const int f = corner[first[a] + int(i)] >> 2, j = corner[first[a] + int(i)] & 3;
+      d->across[f][j] = found;  // f's edge j is a -> next[i]
+    }
   }
   data_ = std::move(d);
   stamp_.assign(nf, 0);

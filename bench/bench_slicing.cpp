@@ -22,6 +22,7 @@
 #include "usvs/features/probe.hpp"
 #include "usvs/moments/contour_moments.hpp"
 #include "usvs/servo/control_law.hpp"
+#include "usvs/servo/servo_loop.hpp"
 #include "usvs/slicing/plane_slicer.hpp"
 
 namespace {
@@ -50,6 +51,7 @@ struct Fixture {
   double segments3 = 0;  // mean segments per 3-plane section over the poses
   double segments1 = 0;  // mean segments of US0
   double segments_path = 0;  // mean segments per 3-plane section along `path`
+  std::vector<core::Pose> servo_run;  // the poses of one servo run to the identity (BM_ServoIteration_Converging)
   features::FeatureSet set = features::paper_features(features::ProbeKind::multi);
   Eigen::VectorXd s_star;  // the features at the identity pose (the servo's goal)
 
@@ -117,6 +119,16 @@ struct Fixture {
       path.push_back(T);
       for (const auto& p : view.planes) segments_path += double(p.section.num_segments()) / kPathLength;
     }
+
+    // A servo run with the paper's law from 2.9 mm and 8.1 deg off the identity.
+    servo::ServoOptions opt;
+    const core::Pose start = core::pose_from_vector((core::Vector6d() << 2.0, -1.5, 1.5, 4, -3, 6).finished());
+    const servo::ServoResult r = servo::servo(*slicer, start, servo::desired_from_pose(*slicer, features::ProbeKind::multi, core::Pose::Identity()), opt);
+    if (!r.success()) {
+      std::fprintf(stderr, "usvs_bench: the servo run did not converge (n=%d)\n", n);
+      std::abort();
+    }
+    for (const auto& it : r.history) servo_run.push_back(it.pose);
   }
 };
 
@@ -209,6 +221,24 @@ void BM_ServoIteration(benchmark::State& state) {
   counters(state, f, f.segments3);
 }
 
+// As BM_ServoIteration, through the poses of an actual servo run (the paper's law from 2.9 mm
+// and 8.1 deg off), over and over: the first iterations take large steps, the later ones
+// small steps, where the slicer's remembered near faces spare the hierarchy descent.
+void BM_ServoIteration_Converging(benchmark::State& state) {
+  Fixture& f = fixture(int(state.range(0)));
+  features::View view;
+  std::size_t k = 0;
+  for (auto _ : state) {
+    features::observe(*f.slicer, features::ProbeKind::multi, f.servo_run[k++ % f.servo_run.size()], view, true);
+    const Eigen::MatrixXd L = features::interaction_full(view, f.set);
+    const Eigen::VectorXd e = features::feature_error(f.set, features::feature_vector(view, f.set), f.s_star);
+    core::Vector6d v = servo::control_law(L, e, 1.0, 1e-6);
+    benchmark::DoNotOptimize(v);
+  }
+  counters(state, f, f.segments3);
+  state.counters["run_iterations"] = double(f.servo_run.size());
+}
+
 void BM_PrepareSlicer(benchmark::State& state) {
   Fixture& f = fixture(int(state.range(0)));
   for (auto _ : state) {
@@ -225,6 +255,7 @@ BENCHMARK(BM_ThreePlanes_CgalSlicer) USVS_SIZES;
 BENCHMARK(BM_OnePlane_Usvs) USVS_SIZES;
 BENCHMARK(BM_OnePlane_Cgal) USVS_SIZES;
 BENCHMARK(BM_ServoIteration) USVS_SIZES;
+BENCHMARK(BM_ServoIteration_Converging) USVS_SIZES;
 BENCHMARK(BM_PrepareSlicer) USVS_SIZES;
 BENCHMARK(BM_ThreePlanes_Usvs_SmallSteps) USVS_SIZES;
 

@@ -861,3 +861,36 @@ TEST(Slicing, RejectsOpenMesh) {
   std::swap(flipped.faces[0][1], flipped.faces[0][2]);  // one face against its neighbours
   EXPECT_THROW(slicing::PlaneSlicer{flipped}, std::invalid_argument);
 }
+
+// The remembered near faces (a slot) give the same sections as the full descent, along paths
+// of small steps, slow turns and jumps, including where loops are born and vanish: a plane
+// sweeping through the torus (one loop, then two, then one) and a blob's bumps.
+TEST(Slicing, SlotGivesTheSameSectionsAsTheDescent) {
+  for (const TriMesh& mesh : {core::torus(20, 6, 64, 24), core::blob(15, 0.3, 16)}) {
+    slicing::PlaneSlicer slicer(mesh);
+    const double diag = slicer.bbox_diagonal();
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(-1, 1);
+    int warm_changes = 0;
+    std::size_t loops_before = 0;
+    for (int k = 0; k < 2000; ++k) {
+      // A sweep across the object along a tilted direction, 2e-4 diag per step (within the
+      // margin of 1e-3 diag, so most steps reuse the near faces), with a jump every 500 steps.
+      const double s = -0.55 + 1.1 * (k % 500) / 500.0;
+      Pose T = Pose::Identity();
+      T.linear() = Eigen::AngleAxisd(0.3 + 1e-4 * k, Vector3d(1, 0.2, 0.1).normalized()).toRotationMatrix();
+      T.translation() = s * diag * T.linear().col(2) + 1e-3 * diag * Vector3d(u(rng), u(rng), u(rng));
+      Section warm, cold;
+      slicer.slice(T, warm, 0);
+      slicer.slice(T, cold);
+      ASSERT_EQ(warm.loops.size(), cold.loops.size()) << "step " << k;
+      const auto a = moments::moments_of(warm), b = moments::moments_of(cold);
+      EXPECT_NEAR(a.area(), b.area(), 1e-12 * (1 + std::abs(b.area()))) << "step " << k;
+      EXPECT_NEAR(a.m[1][0], b.m[1][0], 1e-12 * diag * (1 + std::abs(b.area()))) << "step " << k;
+      EXPECT_NEAR(a.m[0][1], b.m[0][1], 1e-12 * diag * (1 + std::abs(b.area()))) << "step " << k;
+      warm_changes += k > 0 && warm.loops.size() != loops_before;
+      loops_before = warm.loops.size();
+    }
+    EXPECT_GT(warm_changes, 2);  // the sweeps did see loops appear and vanish
+  }
+}

@@ -38,7 +38,7 @@ void observe(slicing::PlaneSlicer& slicer, ProbeKind kind, const core::Pose& O_T
   view.kind = kind;
   view.planes.resize(num_planes(kind));
   for (int i = 0; i < num_planes(kind); ++i) {
-    slicer.slice(O_T_P * probe_T_plane(i), view.planes[i].section);
+    slicer.slice(O_T_P * probe_T_plane(i), view.planes[i].section, i);  // slot i: the plane moves little between calls
     finish(view.planes[i], interaction, kind);
   }
   find_missing(view);

@@ -93,6 +93,7 @@ struct PlaneSlicer::Data {
   Array<Eigen::Vector3d> normal;       // unit outward face normals
   Array<Node> nodes;
   double diagonal = 0;
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();  // of the bounding box
   double scale = 0;  // the largest |vertex|: with |plane offset|, the size of rounding errors in distances
 
   // Builds the subtree over items[begin, end) and returns its node (nodes in preorder: children
@@ -155,6 +156,7 @@ struct PlaneSlicer::Data {
       }
     }
     diagonal = (hi[0] - lo[0]).norm();
+    center = (lo[0] + hi[0]) / 2;
   }
 };
 
@@ -248,6 +250,7 @@ PlaneSlicer& PlaneSlicer::operator=(const PlaneSlicer& o) {
     data_ = o.data_;
     stamp_.assign(o.stamp_.size(), 0);
     generation_ = 0;
+    near_.clear();
   }
   return *this;
 }
@@ -264,7 +267,7 @@ core::Section PlaneSlicer::slice(const core::Pose& O_T_plane) {
   return s;
 }
 
-void PlaneSlicer::slice(const core::Pose& O_T_plane, core::Section& out) {
+void PlaneSlicer::slice(const core::Pose& O_T_plane, core::Section& out, int slot) {
   const Data& d = *data_;
   const Eigen::Matrix3d Rt = O_T_plane.linear().transpose();  // rows: plane x, y, z axes
   const Eigen::Vector3d ex = Rt.row(0), ey = Rt.row(1), ez = Rt.row(2);
@@ -283,11 +286,6 @@ void PlaneSlicer::slice(const core::Pose& O_T_plane, core::Section& out) {
   std::size_t used = 0;  // loops filled in `out`, whose storage is reused
 
   auto dist = [&](int v) { return ez.dot(d.vertices[v]) - ez_o; };
-  // Signs of the three vertices (bit k: vertex k is on or above the plane).
-  auto signs = [&](int f) {
-    const auto& t = d.tri[f];
-    return int(dist(t[0]) >= 0) | int(dist(t[1]) >= 0) << 1 | int(dist(t[2]) >= 0) << 2;
-  };
   // A vertex in the plane frame: signed distance z (the same number as dist) and in-plane
   // coordinates q.
   struct Vx {
@@ -350,7 +348,43 @@ void PlaneSlicer::slice(const core::Pose& O_T_plane, core::Section& out) {
     }
   };
 
-  // Descend the hierarchy: a box is kept when the plane passes within its half-extent.
+  // Walks the loop through face f (vertex distances z) if it is crossed.
+  auto visit = [&](int f, double z0, double z1, double z2) {
+    const int bits = int(z0 >= 0) | int(z1 >= 0) << 1 | int(z2 >= 0) << 2;  // bit k: vertex k on or above
+    if (bits != 0 && bits != 7) walk(f, bits);
+  };
+
+  // The remembered faces serve when the plane lies within `margin` of the remembered plane
+  // over the bounding sphere (centre, radius diagonal / 2): a face this plane crosses has a
+  // point on it, which is within the margin of the remembered plane, so the face was near it.
+  const double margin = 1e-3 * d.diagonal;
+  auto moved_from = [&](const Eigen::Vector3d& ez0, double o0) {  // the bound of |z - z0| over the sphere
+    return std::abs((ez - ez0).dot(d.center) - (ez_o - o0)) + (ez - ez0).norm() * d.diagonal / 2;
+  };
+  Near* near = nullptr;  // set: remember the faces near this plane
+  if (slot >= 0) {
+    if (std::size_t(slot) >= near_.size()) near_.resize(std::size_t(slot) + 1);
+    Near& m = near_[std::size_t(slot)];
+    const bool small_step = moved_from(m.last_ez, m.last_o) < 10 * margin;
+    m.last_ez = ez;
+    m.last_o = ez_o;
+    if (m.valid && moved_from(m.ref_ez, m.ref_o) + 2 * slack < margin) {
+      for (int f : m.faces) {
+        if (stamp_[f] == generation_) continue;  // a loop went through it
+        const auto& t = d.tri[f];
+        visit(f, dist(t[0]), dist(t[1]), dist(t[2]));
+      }
+      out.loops.resize(used);
+      return;
+    }
+    m.valid = false;
+    m.faces.clear();
+    if (small_step) near = &m;
+  }
+
+  // Descend the hierarchy: a box is kept when the plane passes within its half-extent (plus
+  // the margin, when the faces near the plane are remembered).
+  const double keep = slack + (near ? margin + slack : 0.0);
   int stack[128];
   int top = 0;
   stack[top++] = 0;
@@ -358,19 +392,38 @@ void PlaneSlicer::slice(const core::Pose& O_T_plane, core::Section& out) {
     const Node& n = d.nodes[stack[--top]];
     const double c = ez.x() * n.center[0] + ez.y() * n.center[1] + ez.z() * n.center[2] - ez_o;
     const double r = ez_abs.x() * n.half[0] + ez_abs.y() * n.half[1] + ez_abs.z() * n.half[2];
-    if (std::abs(c) > r * (1 + 1e-12) + slack) continue;
+    if (std::abs(c) > r * (1 + 1e-12) + keep) continue;
     if (n.count == 0) {
       const int self = int(&n - d.nodes.data());
       stack[top++] = n.first;
       stack[top++] = self + 1;
       continue;
     }
-    for (int f = n.first; f < n.first + n.count; ++f) {
-      if (stamp_[f] == generation_) continue;
-      const int bits = signs(f);
-      if (bits == 0 || bits == 7) continue;
-      walk(f, bits);
+    const int end = n.first + n.count;
+    if (!near) {
+      for (int f = n.first; f < end; ++f) {
+        if (stamp_[f] == generation_) continue;
+        const auto& t = d.tri[f];
+        visit(f, dist(t[0]), dist(t[1]), dist(t[2]));
+      }
+      continue;
     }
+    for (int f = n.first; f < end; ++f) {
+      if (stamp_[f] == generation_) {  // crossed, so near
+        near->faces.push_back(f);
+        continue;
+      }
+      const auto& t = d.tri[f];
+      const double z0 = dist(t[0]), z1 = dist(t[1]), z2 = dist(t[2]);
+      if (std::max(z0, std::max(z1, z2)) >= -(margin + slack) && std::min(z0, std::min(z1, z2)) <= margin + slack)
+        near->faces.push_back(f);
+      visit(f, z0, z1, z2);
+    }
+  }
+  if (near) {
+    near->ref_ez = ez;
+    near->ref_o = ez_o;
+    near->valid = true;
   }
   out.loops.resize(used);
 }

@@ -32,7 +32,15 @@ class PlaneSlicer {
 
   /// Cuts with the plane z = 0 of the frame O_T_plane (plane coordinates -> object). The
   /// result replaces `out` (its storage is reused); empty when the plane misses the mesh.
-  void slice(const core::Pose& O_T_plane, core::Section& out);
+  ///
+  /// With a `slot` (>= 0; e.g. the probe plane's index): when the plane moved little since the
+  /// slot's last slice (less than ten margins; the margin is a thousandth of the bounding-box
+  /// diagonal), the faces within the margin of it are remembered, and the following slices in
+  /// that slot whose plane lies within the margin of the remembered one everywhere over the
+  /// mesh's bounding sphere test only those faces instead of descending the hierarchy: every
+  /// face such a plane crosses is among them, so the section is the same. This is the servo
+  /// case near convergence, or with a small gain, where the planes move little per iteration.
+  void slice(const core::Pose& O_T_plane, core::Section& out, int slot = -1);
   [[nodiscard]] core::Section slice(const core::Pose& O_T_plane);
 
   [[nodiscard]] std::size_t num_faces() const;
@@ -43,6 +51,13 @@ class PlaneSlicer {
   std::shared_ptr<const Data> data_;
   std::vector<std::uint32_t> stamp_;  // per face: last slice that visited it
   std::uint32_t generation_ = 0;
+  struct Near {  // a slot's planes (unit normal ez, offset ez_o): the faces near `ref`, the last one
+    Eigen::Vector3d ref_ez = Eigen::Vector3d::Zero(), last_ez = Eigen::Vector3d::Zero();
+    double ref_o = 0, last_o = 0;
+    bool valid = false;
+    std::vector<int> faces;
+  };
+  std::vector<Near> near_;
 };
 
 }  // namespace usvs::slicing

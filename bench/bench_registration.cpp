@@ -81,7 +81,7 @@ void BM_Registration_Vvs(benchmark::State& state) {
   Case& c = fixture(int(state.range(0)));
   servo::ServoOptions opt;
   opt.features = servo::FeatureChoice::extended;
-  opt.restarts = 32;
+  opt.restarts = 64;
   opt.search_samples = 1000;
   opt.keep_history = false;
   registration::RegistrationResult r;

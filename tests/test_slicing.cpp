@@ -879,7 +879,7 @@ TEST(Slicing, SlotGivesTheSameSectionsAsTheDescent) {
       const double s = -0.55 + 1.1 * (k % 500) / 500.0;
       Pose T = Pose::Identity();
       T.linear() = Eigen::AngleAxisd(0.3 + 1e-4 * k, Vector3d(1, 0.2, 0.1).normalized()).toRotationMatrix();
-      T.translation() = s * diag * T.linear().col(2) + 1e-3 * diag * Vector3d(u(rng), u(rng), u(rng));
+      T.translation() = s * diag * T.linear().col(2) + 2e-4 * diag * Vector3d(u(rng), u(rng), u(rng));
       Section warm, cold;
       slicer.slice(T, warm, 0);
       slicer.slice(T, cold);

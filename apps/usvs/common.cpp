@@ -1,5 +1,7 @@
 #include "common.hpp"
 
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <iostream>
 
@@ -55,6 +57,12 @@ std::vector<std::string> split_list(const std::string& s, const std::vector<std:
 
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+double peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_maxrss) / 1024.0;  // kB on Linux
 }
 
 }  // namespace usvs::app

@@ -25,6 +25,8 @@ void print_json(const json& j);
                                                   const std::string& option);
 /// Milliseconds since t0.
 [[nodiscard]] double ms_since(std::chrono::steady_clock::time_point t0);
+/// The process's peak resident memory so far (getrusage), in MB.
+[[nodiscard]] double peak_rss_mb();
 
 /// Set by a subcommand: 1 when the work ran but did not succeed (cli.md).
 inline int exit_status = 0;

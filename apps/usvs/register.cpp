@@ -24,7 +24,7 @@ namespace fs = std::filesystem;
 namespace {
 struct RegisterArgs {
   std::string case_file, method = "vvs", matrix = "full", features, out;
-  int restarts = 32, max_iter = 500, search = 1000;
+  int restarts = 64, max_iter = 500, search = 1000;
   double search_mm = 25, search_deg = 90;
   double gain = 1.0, invariant_tolerance = -1, residual_tolerance = -1;  // < 0: by the kind of intraop data
   bool json = false;
@@ -353,7 +353,8 @@ json register_case(const RegisterArgs& a) {
 }
 
 void run(const RegisterArgs& a) {
-  const json j = register_case(a);
+  json j = register_case(a);
+  j["peak_rss_mb"] = peak_rss_mb();
   exit_status = j["converged"].get<bool>() ? 0 : 1;
   if (a.json) {
     print_json(j);

@@ -33,7 +33,7 @@ void run(const ServoArgs& a) {
     throw core::InputError("--features extended needs --matrix full (the simplified matrix has no rows for the areas)");
   if (feats != "paper" && feats != "extended") throw core::InputError("--features must be paper or extended");
   opt.features = feats == "paper" ? servo::FeatureChoice::paper : servo::FeatureChoice::extended;
-  opt.restarts = a.restarts >= 0 ? a.restarts : (multi ? 32 : 0);
+  opt.restarts = a.restarts >= 0 ? a.restarts : (multi ? 64 : 0);
   if (a.search < 0 || !(a.search_mm >= 0) || !(a.search_deg >= 0)) throw core::InputError("--search, --search-mm and --search-deg must be >= 0");
   opt.search_samples = a.search;
   opt.search_mm = a.search_mm;
@@ -47,7 +47,9 @@ void run(const ServoArgs& a) {
   const core::Pose T0 = core::parse_pose(a.start), TG = core::parse_pose(a.goal);
 
   const core::TriMesh mesh = io::load_mesh(a.mesh);
+  const auto t_prepare = std::chrono::steady_clock::now();
   slicing::PlaneSlicer slicer(mesh);
+  const double prepare_ms = ms_since(t_prepare);
   const servo::Desired desired = servo::desired_from_pose(slicer, opt.probe, TG);
   if (desired.view.missing >= 0)
     throw core::InputError(std::string("plane ") + features::plane_name(desired.view.missing) + " does not cut the object at the goal pose");
@@ -88,6 +90,9 @@ void run(const ServoArgs& a) {
             {"initial_pose_error", pose_error_json(e0)},
             {"final_pose", pose_json(r.pose)},
             {"ms_per_iteration", r.ms_per_iteration},
+            {"prepare_ms", prepare_ms},
+            {"faces", slicer.num_faces()},
+            {"peak_rss_mb", peak_rss_mb()},
             {"singular_values_full", vec_json(r.singular_values)},
             {"condition_number", r.condition_number},
             {"invariants", inv}};
@@ -114,7 +119,7 @@ void add_servo(CLI::App& app) {
   sub->add_option("--features", a->features,
                   "paper: the six of eq. 5 (single: of reference [8]); extended (default with the full matrix): first also "
                   "yg1, xg2, yg2 and sqrt(area) of each plane (least squares), then the paper's six");
-  sub->add_option("--restarts", a->restarts, "retries from other starts when an attempt fails (default 32 multi, 0 single)");
+  sub->add_option("--restarts", a->restarts, "retries from other starts when an attempt fails (default 64 multi, 0 single)");
   sub->add_option("--search", a->search, "restart from the best of this many poses about the start (0: random restarts)")->capture_default_str();
   sub->add_option("--search-mm", a->search_mm, "the search's range of translation (mm)")->capture_default_str();
   sub->add_option("--search-deg", a->search_deg, "the search's range of rotation (deg)")->capture_default_str();

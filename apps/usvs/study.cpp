@@ -24,7 +24,7 @@ namespace usvs::app {
 namespace {
 struct StudyArgs {
   std::string mesh, methods = "vvs-full,vvs-simplified,single,icp,icp-plane", out;
-  int n = 200, restarts = 32, search = 1000;
+  int n = 200, restarts = 64, search = 1000;
   double t_max = 25, r_max = 90, success_t = 1.0, success_r = 1.0, restart_mm = 10, restart_deg = 60, invariant_tolerance = 1e-6;
   unsigned seed = 1;
   bool json = false;
@@ -237,6 +237,7 @@ void run(const StudyArgs& a) {
     std::filesystem::rename(tmp, csv);
     write_plot(a.out + "/success.png", methods, trials, res, a);
   }
+  j["peak_rss_mb"] = peak_rss_mb();
   if (a.json) {
     print_json(j);
     return;

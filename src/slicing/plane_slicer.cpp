@@ -365,7 +365,7 @@ void PlaneSlicer::slice(const core::Pose& O_T_plane, core::Section& out, int slo
   if (slot >= 0) {
     if (std::size_t(slot) >= near_.size()) near_.resize(std::size_t(slot) + 1);
     Near& m = near_[std::size_t(slot)];
-    const bool small_step = moved_from(m.last_ez, m.last_o) < 10 * margin;
+    const bool small_step = moved_from(m.last_ez, m.last_o) < margin;
     m.last_ez = ez;
     m.last_o = ez_o;
     if (m.valid && moved_from(m.ref_ez, m.ref_o) + 2 * slack < margin) {

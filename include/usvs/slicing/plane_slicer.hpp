@@ -34,8 +34,8 @@ class PlaneSlicer {
   /// result replaces `out` (its storage is reused); empty when the plane misses the mesh.
   ///
   /// With a `slot` (>= 0; e.g. the probe plane's index): when the plane moved little since the
-  /// slot's last slice (less than ten margins; the margin is a thousandth of the bounding-box
-  /// diagonal), the faces within the margin of it are remembered, and the following slices in
+  /// slot's last slice (less than the margin, a thousandth of the bounding-box diagonal), the
+  /// faces within the margin of it are remembered, and the following slices in
   /// that slot whose plane lies within the margin of the remembered one everywhere over the
   /// mesh's bounding sphere test only those faces instead of descending the hierarchy: every
   /// face such a plane crosses is among them, so the section is the same. This is the servo

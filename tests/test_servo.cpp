@@ -138,6 +138,29 @@ TEST(Servo, FeatureAliasesAreReported) {
   EXPECT_LT(t.converged, t.n) << "expected some false matches or failures of the paper's law here";
 }
 
+// From far (25 mm, 90 deg), the paper's law mostly fails on the four spheres; the search
+// restarts of the CLI's default find the goal, and never report a wrong pose as converged.
+// The single-plane probe takes the same options (its search ranks by its own features).
+TEST(Servo, SearchRestartsReachGoalsFromFar) {
+  slicing::PlaneSlicer slicer(phantoms::four_spheres(16));
+  const auto ts = trials(slicer, 20, 25, 90, 4);
+  const Tally paper = run(slicer, ts, servo::ServoOptions{});
+  servo::ServoOptions search;
+  search.features = servo::FeatureChoice::extended;
+  search.restarts = 64;
+  search.search_samples = 1000;
+  const Tally best = run(slicer, ts, search);
+  EXPECT_EQ(best.lied, 0);
+  EXPECT_LE(paper.reached, 12) << "the paper's law from far";  // measured 5/20
+  EXPECT_GE(best.reached, 19) << "extended features + search restarts";  // measured 20/20
+  servo::ServoOptions single = search;
+  single.probe = features::ProbeKind::single;
+  single.features = servo::FeatureChoice::paper;
+  single.restarts = 2;
+  const servo::ServoResult r = servo::servo(slicer, ts[0].start, servo::desired_from_pose(slicer, single.probe, ts[0].goal), single);
+  EXPECT_GE(r.iterations, 1);
+}
+
 // A body of revolution cannot fix its roll: the status says so and names a rotation about
 // the object's axis (x of the egg), seen in the probe frame.
 TEST(Servo, BodyOfRevolutionRollIsUnobservable) {

@@ -181,12 +181,9 @@ ServoResult attempt(slicing::PlaneSlicer& slicer, const core::Pose& T0, const De
     if (opt.symmetry) r.unobservable = "rotation about the object's axis of revolution";
     if (!(smin > opt.observability * smax)) {
       r.unobservable = describe_motion(N * svd.matrixV().col(last));
-      // Features matched (the invariants cannot tell poses apart along that motion either: a
-      // faceted body of revolution's roll changes them a little), or stalled on the motion the
-      // features do not see with all invariants matching.
+      // Converged, or stalled on the motion the features do not see, with all invariants matching.
       const bool match = r.invariants.front().deviation <= opt.invariant_tolerance;
-      if (r.status == Status::converged || r.status == Status::feature_alias || (r.status == Status::stagnated && match))
-        r.status = Status::unobservable;
+      if (r.status == Status::converged || (r.status == Status::stagnated && match)) r.status = Status::unobservable;
     }
   }
   return r;
@@ -204,13 +201,15 @@ bool better(const ServoResult& a, const ServoResult& b) {
 // The starts of the restarts. Without a search: restart k of n moved at random about T0 by up
 // to k/n of restart_mm and restart_deg on each axis (near starts first). With one: the
 // search_samples poses drawn about T0 within search_mm and search_deg, ranked by the error of
-// the extended features (angles weighted by the section's size, so that all rows are lengths),
+// the extended features (the single plane's features for that probe; angles weighted by the
+// section's size, so that all rows are lengths),
 // best first; those where a plane misses the object are left out.
 std::vector<core::Pose> restart_poses(slicing::PlaneSlicer& slicer, const core::Pose& T0, const Desired& desired,
                                       const ServoOptions& opt) {
   std::mt19937 rng(12345);
   std::uniform_real_distribution<double> u(-1, 1), m(0, 1);
   std::vector<core::Pose> out;
+  if (opt.restarts <= 0) return out;
   if (opt.search_samples <= 0) {
     for (int i = 0; i < opt.restarts; ++i) {
       core::Vector6d d;
@@ -220,7 +219,8 @@ std::vector<core::Pose> restart_poses(slicing::PlaneSlicer& slicer, const core::
     }
     return out;
   }
-  const features::FeatureSet set = features::extended_features();
+  const features::FeatureSet set =
+      opt.probe == features::ProbeKind::multi ? features::extended_features() : features::paper_features(opt.probe);
   const Eigen::VectorXd s_star = features::feature_vector(desired.view, set);
   Eigen::VectorXd w(set.size());
   for (std::size_t i = 0; i < set.size(); ++i)

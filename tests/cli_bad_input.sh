@@ -107,6 +107,7 @@ bad servo_no_goal servo --mesh oct.off "$start"
 bad servo_nan_start servo --mesh oct.off --start=0,0,nan,0,0,0 "$goal"
 bad servo_goal_misses servo --mesh oct.off "$start" --goal=0,0,-500,0,0,0
 bad servo_open_mesh servo --mesh open.off "$start" "$goal"
+bad servo_negative_search servo --mesh oct.off "$start" "$goal" --search=-5
 
 # usvs register: bad case files (cli.md's format).
 case_with() {  # $1 file, $2 the case's JSON
@@ -138,6 +139,7 @@ bad register_init_misses register case_init_misses.json
 bad register_bad_method register case_ok.json --method=bogus
 bad study_bad_method study --mesh oct.off --methods=bogus
 bad study_open_mesh study --mesh open.off
+bad study_negative_restarts study --mesh oct.off --restarts=-1
 
 wait
 for name in "${good_cases[@]}"; do check_good "$name"; done
@@ -146,7 +148,7 @@ grep -q -- '--mesh' help.out || fail "help: --mesh not described"
 grep -q -- '--pose' help.out || fail "help: --pose not described"
 head -c 1 features_ok.out | grep -q '{' || fail "features_ok: stdout is not a JSON document"
 for name in "${bad_cases[@]}"; do check_bad "$name"; done
-[ "${#bad_cases[@]}" -ge 33 ] || fail "only ${#bad_cases[@]} bad-input cases ran"
+[ "${#bad_cases[@]}" -ge 35 ] || fail "only ${#bad_cases[@]} bad-input cases ran"
 
 if [ "$failures" -ne 0 ]; then
   echo "$failures failure(s)" >&2

@@ -121,8 +121,7 @@ Outcome run_one(const std::string& method, slicing::PlaneSlicer& slicer, const r
   return o;
 }
 
-// A pose as "tx ty tz rx ry rz" (mm, deg), quoted for the CSV: `usvs servo --start/--goal` reads it
-// with commas.
+// A pose as "tx,ty,tz,rx,ry,rz" (mm, deg), quoted for the CSV, as `usvs servo --start/--goal` read it.
 std::string pose_text(const core::Pose& T) {
   const core::Vector6d v = core::pose_to_vector(T);
   char buf[256];
@@ -176,6 +175,8 @@ void run(const StudyArgs& a) {
       split_list(a.methods, {"vvs-full", "vvs-paper", "vvs-simplified", "single", "icp", "icp-plane"}, "--methods");
   if (a.n < 1 || !(a.t_max >= 0) || !(a.r_max >= 0) || !(a.success_t > 0) || !(a.success_r > 0))
     throw core::InputError("study: --n must be >= 1, the ranges >= 0 and the thresholds > 0");
+  if (a.restarts < 0 || a.search < 0 || !(a.restart_mm >= 0) || !(a.restart_deg >= 0) || !(a.invariant_tolerance >= 0))
+    throw core::InputError("study: --restarts, --search, --restart-mm, --restart-deg and --invariant-tolerance must be >= 0");
   const core::TriMesh mesh = io::load_mesh(a.mesh);
   slicing::PlaneSlicer slicer(mesh);
   const double diagonal = (mesh.bbox_max() - mesh.bbox_min()).norm();

@@ -199,11 +199,11 @@ bool better(const ServoResult& a, const ServoResult& b) {
 }
 
 // The starts of the restarts. Without a search: restart k of n moved at random about T0 by up
-// to k/n of restart_mm and restart_deg on each axis (near starts first). With one: the
-// search_samples poses drawn about T0 within search_mm and search_deg, ranked by the error of
-// the extended features (the single plane's features for that probe; angles weighted by the
-// section's size, so that all rows are lengths),
-// best first; those where a plane misses the object are left out.
+// to k/n of restart_mm and restart_deg on each axis (near starts first). With one: of
+// search_samples poses drawn about T0 within search_mm and search_deg (those where a plane
+// misses the object left out), the best by the error of the extended features (the single
+// plane's features for that probe; angles weighted by the section's size, so that all rows
+// are lengths), skipping any within a tenth of the ranges of one already taken.
 std::vector<core::Pose> restart_poses(slicing::PlaneSlicer& slicer, const core::Pose& T0, const Desired& desired,
                                       const ServoOptions& opt) {
   std::mt19937 rng(12345);
@@ -238,7 +238,6 @@ std::vector<core::Pose> restart_poses(slicing::PlaneSlicer& slicer, const core::
     ranked.emplace_back(e.cwiseProduct(w).norm(), T);
   }
   std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  // Diverse starts: a candidate near one already taken (a tenth of the ranges) is passed over.
   for (std::size_t i = 0; i < ranked.size() && int(out.size()) < opt.restarts; ++i) {
     const bool near = std::any_of(out.begin(), out.end(), [&](const core::Pose& S) {
       const core::PoseError e = core::pose_error(ranked[i].second, S);

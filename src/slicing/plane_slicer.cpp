@@ -98,8 +98,8 @@ struct PlaneSlicer::Data {
 
   // Builds the subtree over items[begin, end) and returns its node (nodes in preorder: children
   // after parents). Split at the middle of the centroids' longest extent (one partition pass);
-  // at the median instead when that leaves a side empty or below depth 40 (the depth, hence
-  // the slice's stack, stays bounded). The boxes come later (set_boxes), once the faces are
+  // at the median instead when that leaves a side empty, and from depth 40 on (so the depth,
+  // hence the slice's stack of 128, stays below 40 + log2(faces)). The boxes come later (set_boxes), once the faces are
   // stored in this order.
   int build(Array<Item>& items, int begin, int end, int depth = 0) {
     const int id = int(nodes.size());

@@ -22,8 +22,9 @@ namespace usvs::slicing {
 
 namespace {
 // Faces per leaf of the hierarchy. Larger leaves mean fewer boxes to test per slice but more
-// faces to test; 16 measured best overall at 10k to 1M faces (docs/benchmarks.md).
-constexpr int kLeafSize = 16;
+// faces to test; with midpoint splits 32 measured best at 10k to 1M faces, 3-6 % ahead of 16
+// (docs/benchmarks.md).
+constexpr int kLeafSize = 32;
 
 // A box containing the faces below, in single precision (half the memory of double: the
 // descent is bound by memory latency), rounded outwards so that it contains the exact box.

@@ -69,7 +69,7 @@ TEST(Registration, IdealDataFromTableOneErrors) {
         << " deg: ended " << servo::to_string(r.servo.status) << ", " << err.t_mm << " mm, " << err.r_deg << " deg";
   }
   EXPECT_GE(feasible, 3);  // measured: 3 of the 5 (the others move the planes off the object)
-  EXPECT_GE(reached, 2);   // measured: 2 of those 3 (pose 1 ends as an honest feature_alias)
+  EXPECT_GE(reached, 2);   // measured: 3 of those 3 (with damping 1e-3, pose 1 ended as an honest feature_alias)
 }
 
 // Random ideal cases on an asymmetric blob, starts up to 22 mm and 90 degrees away (only those

@@ -98,7 +98,7 @@ TEST(Servo, MultiPlaneReachesGoalsOnAsymmetricObject) {
     EXPECT_EQ(t->lied, 0);
     EXPECT_EQ(t->false_alarm, 0);
   }
-  EXPECT_GE(full.reached, 38) << "paper law, full matrix";        // measured 40/40
+  EXPECT_GE(full.reached, 38) << "paper law, full matrix";        // measured 39/40
   EXPECT_GE(simplified.reached, 34) << "paper law, simplified";   // measured 38/40
   EXPECT_GE(best.reached, 39) << "extended features + restarts";  // measured 40/40
 }
@@ -123,7 +123,7 @@ TEST(Servo, SinglePlaneAmbiguityOnFourSpheres) {
     const core::PoseError em = core::pose_error(m.pose, tr.goal);
     multi_reached += em.t_mm < 0.1 && em.r_deg < 0.1;
   }
-  EXPECT_GE(matched_elsewhere, 8) << "single-plane feature matches away from the goal";  // measured 14/30
+  EXPECT_GE(matched_elsewhere, 8) << "single-plane feature matches away from the goal";  // measured 19/30
   EXPECT_GE(multi_reached, 27) << "multi-plane law reaching the goal";  // measured 29/30
 }
 

@@ -59,6 +59,33 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
+void add_restart_options(CLI::App* sub, RestartArgs& r, bool ranges) {
+  sub->add_option("--restarts", r.restarts, "retries from other starts when an attempt fails (default 64; 0 with --probe single)");
+  sub->add_option("--search", r.search, "restart from the best of this many poses about the start (0: random restarts)")->capture_default_str();
+  if (ranges) {
+    sub->add_option("--search-mm", r.search_mm, "the search's range of translation (mm)")->capture_default_str();
+    sub->add_option("--search-deg", r.search_deg, "the search's range of rotation (deg)")->capture_default_str();
+  }
+  sub->add_option("--restart-mm", r.restart_mm, "random restarts (--search 0): largest shift per axis (mm)")->capture_default_str();
+  sub->add_option("--restart-deg", r.restart_deg, "random restarts (--search 0): largest turn per axis (deg)")->capture_default_str();
+}
+
+void check_restarts(const RestartArgs& r) {
+  if (r.restarts.value_or(0) < 0 || r.search < 0 || !(r.search_mm >= 0) || !(r.search_deg >= 0) || !(r.restart_mm >= 0) ||
+      !(r.restart_deg >= 0))
+    throw core::InputError("--restarts, --search, --search-mm, --search-deg, --restart-mm and --restart-deg must be >= 0");
+}
+
+void apply_restarts(const RestartArgs& r, servo::ServoOptions& opt) {
+  check_restarts(r);
+  opt.restarts = r.restarts.value_or(opt.probe == features::ProbeKind::multi ? 64 : 0);
+  opt.search_samples = r.search;
+  opt.search_mm = r.search_mm;
+  opt.search_deg = r.search_deg;
+  opt.restart_mm = r.restart_mm;
+  opt.restart_deg = r.restart_deg;
+}
+
 double peak_rss_mb() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);

@@ -3,11 +3,13 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <chrono>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "usvs/core/pose.hpp"
 #include "usvs/features/probe.hpp"
+#include "usvs/servo/servo_loop.hpp"
 
 namespace usvs::app {
 
@@ -27,6 +29,20 @@ void print_json(const json& j);
 [[nodiscard]] double ms_since(std::chrono::steady_clock::time_point t0);
 /// The process's peak resident memory so far (getrusage), in MB.
 [[nodiscard]] double peak_rss_mb();
+
+/// The restarts of the servo loop, one set of options for usvs servo, register and study.
+struct RestartArgs {
+  std::optional<int> restarts;  ///< default: 64 for the multi-plane probe, 0 for the single plane
+  int search = 1000;
+  double search_mm = 25, search_deg = 90, restart_mm = 10, restart_deg = 60;
+};
+/// --restarts, --search, --restart-mm, --restart-deg and, with `ranges`, --search-mm and
+/// --search-deg (usvs study takes its ranges from --t-max and --r-max).
+void add_restart_options(CLI::App* sub, RestartArgs& r, bool ranges = true);
+/// Throws InputError for a negative count or range.
+void check_restarts(const RestartArgs& r);
+/// Checks them and sets them in `opt`, for opt.probe.
+void apply_restarts(const RestartArgs& r, servo::ServoOptions& opt);
 
 /// Set by a subcommand: 1 when the work ran but did not succeed (cli.md).
 inline int exit_status = 0;

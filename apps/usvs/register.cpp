@@ -24,8 +24,8 @@ namespace fs = std::filesystem;
 namespace {
 struct RegisterArgs {
   std::string case_file, method = "vvs", matrix = "full", features, out;
-  int restarts = 64, max_iter = 500, search = 1000;
-  double search_mm = 25, search_deg = 90;
+  int max_iter = 500;
+  RestartArgs restart;
   double gain = 1.0, invariant_tolerance = -1, residual_tolerance = -1;  // < 0: by the kind of intraop data
   bool json = false;
 };
@@ -217,8 +217,7 @@ json register_case(const RegisterArgs& a) {
   if (feats != "paper" && feats != "extended") throw core::InputError("--features must be paper or extended");
   if (feats == "extended" && a.matrix == "simplified")
     throw core::InputError("--features extended needs --matrix full (the simplified matrix has no rows for the areas)");
-  if (a.restarts < 0 || a.search < 0 || !(a.search_mm >= 0) || !(a.search_deg >= 0))
-    throw core::InputError("--restarts, --search, --search-mm and --search-deg must be >= 0");
+  check_restarts(a.restart);
   const Case c = read_case(a.case_file);
   std::optional<core::Pose> truth;
   if (c.j.contains("truth")) truth = c.pose(c.j.at("truth"), "truth");
@@ -246,10 +245,7 @@ json register_case(const RegisterArgs& a) {
     servo::ServoOptions opt;
     opt.matrix = a.matrix == "full" ? servo::MatrixKind::full : servo::MatrixKind::simplified;
     opt.features = feats == "paper" ? servo::FeatureChoice::paper : servo::FeatureChoice::extended;
-    opt.restarts = a.restarts;
-    opt.search_samples = a.search;
-    opt.search_mm = a.search_mm;
-    opt.search_deg = a.search_deg;
+    apply_restarts(a.restart, opt);
     opt.gain = a.gain;
     opt.max_iterations = a.max_iter;
     // Features from images never match exactly and two segmentations differ by a few percent;
@@ -478,10 +474,7 @@ void add_register(CLI::App& app) {
   sub->add_option("--method", a->method, "vvs (multi-plane virtual visual servoing), icp or icp-plane (PCL)")->capture_default_str();
   sub->add_option("--matrix", a->matrix, "full or simplified (vvs)")->capture_default_str();
   sub->add_option("--features", a->features, "extended (default with --matrix full) or paper (vvs; see usvs servo --help)");
-  sub->add_option("--restarts", a->restarts, "retries from other starts when an attempt fails (vvs)")->capture_default_str();
-  sub->add_option("--search", a->search, "restart from the best of this many poses about the initial one (vvs; 0: random restarts)")->capture_default_str();
-  sub->add_option("--search-mm", a->search_mm, "the search's range of translation (mm)")->capture_default_str();
-  sub->add_option("--search-deg", a->search_deg, "the search's range of rotation (deg)")->capture_default_str();
+  add_restart_options(sub, a->restart);
   sub->add_option("--gain", a->gain, "lambda of eq. 1 (vvs)")->capture_default_str();
   sub->add_option("--max-iter", a->max_iter, "iteration limit")->capture_default_str();
   sub->add_option("--invariant-tolerance", a->invariant_tolerance,

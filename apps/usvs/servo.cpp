@@ -16,8 +16,8 @@ namespace {
 struct ServoArgs {
   std::string mesh, start, goal, probe = "multi", matrix = "full", features, out;
   double gain = 1.0, tolerance = 1e-9;
-  int max_iter = 500, restarts = -1, search = 1000;
-  double search_mm = 25, search_deg = 90;
+  int max_iter = 500;
+  RestartArgs restart;
   bool json = false;
 };
 
@@ -33,11 +33,7 @@ void run(const ServoArgs& a) {
     throw core::InputError("--features extended needs --matrix full (the simplified matrix has no rows for the areas)");
   if (feats != "paper" && feats != "extended") throw core::InputError("--features must be paper or extended");
   opt.features = feats == "paper" ? servo::FeatureChoice::paper : servo::FeatureChoice::extended;
-  opt.restarts = a.restarts >= 0 ? a.restarts : (multi ? 64 : 0);
-  if (a.search < 0 || !(a.search_mm >= 0) || !(a.search_deg >= 0)) throw core::InputError("--search, --search-mm and --search-deg must be >= 0");
-  opt.search_samples = a.search;
-  opt.search_mm = a.search_mm;
-  opt.search_deg = a.search_deg;
+  apply_restarts(a.restart, opt);
   if (opt.probe == features::ProbeKind::single && (opt.matrix == servo::MatrixKind::simplified || opt.features == servo::FeatureChoice::extended))
     throw core::InputError("--probe single takes --matrix full and --features paper only");
   if (!(a.gain > 0) || !(a.tolerance > 0) || a.max_iter < 0) throw core::InputError("--gain and --tolerance must be > 0, --max-iter >= 0");
@@ -119,10 +115,7 @@ void add_servo(CLI::App& app) {
   sub->add_option("--features", a->features,
                   "paper: the six of eq. 5 (single: of reference [8]); extended (default with the full matrix): first also "
                   "yg1, xg2, yg2 and sqrt(area) of each plane (least squares), then the paper's six");
-  sub->add_option("--restarts", a->restarts, "retries from other starts when an attempt fails (default 64 multi, 0 single)");
-  sub->add_option("--search", a->search, "restart from the best of this many poses about the start (0: random restarts)")->capture_default_str();
-  sub->add_option("--search-mm", a->search_mm, "the search's range of translation (mm)")->capture_default_str();
-  sub->add_option("--search-deg", a->search_deg, "the search's range of rotation (deg)")->capture_default_str();
+  add_restart_options(sub, a->restart);
   sub->add_option("--gain", a->gain, "lambda of eq. 1")->capture_default_str();
   sub->add_option("--max-iter", a->max_iter, "iteration limit")->capture_default_str();
   sub->add_option("--tolerance", a->tolerance, "stop when |s - s*| is below")->capture_default_str();

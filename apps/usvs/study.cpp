@@ -24,8 +24,9 @@ namespace usvs::app {
 namespace {
 struct StudyArgs {
   std::string mesh, methods = "vvs-full,vvs-simplified,single,icp,icp-plane", out;
-  int n = 200, restarts = 64, search = 1000;
-  double t_max = 25, r_max = 90, success_t = 1.0, success_r = 1.0, restart_mm = 10, restart_deg = 60, invariant_tolerance = 1e-6;
+  int n = 200;
+  double t_max = 25, r_max = 90, success_t = 1.0, success_r = 1.0, invariant_tolerance = 1e-6;
+  RestartArgs restart;  // vvs-full's; the search ranges are t_max and r_max
   unsigned seed = 1;
   bool json = false;
 };
@@ -100,10 +101,7 @@ Outcome run_one(const std::string& method, slicing::PlaneSlicer& slicer, const r
       opt.matrix = servo::MatrixKind::simplified;
     } else {
       opt.features = servo::FeatureChoice::extended;
-      opt.restarts = a.restarts;
-      opt.restart_mm = a.restart_mm;
-      opt.restart_deg = a.restart_deg;
-      opt.search_samples = a.search;
+      apply_restarts(a.restart, opt);
       opt.search_mm = a.t_max;
       opt.search_deg = a.r_max;
     }
@@ -175,8 +173,8 @@ void run(const StudyArgs& a) {
       split_list(a.methods, {"vvs-full", "vvs-paper", "vvs-simplified", "single", "icp", "icp-plane"}, "--methods");
   if (a.n < 1 || !(a.t_max >= 0) || !(a.r_max >= 0) || !(a.success_t > 0) || !(a.success_r > 0))
     throw core::InputError("study: --n must be >= 1, the ranges >= 0 and the thresholds > 0");
-  if (a.restarts < 0 || a.search < 0 || !(a.restart_mm >= 0) || !(a.restart_deg >= 0) || !(a.invariant_tolerance >= 0))
-    throw core::InputError("study: --restarts, --search, --restart-mm, --restart-deg and --invariant-tolerance must be >= 0");
+  check_restarts(a.restart);
+  if (!(a.invariant_tolerance >= 0)) throw core::InputError("study: --invariant-tolerance must be >= 0");
   const core::TriMesh mesh = io::load_mesh(a.mesh);
   slicing::PlaneSlicer slicer(mesh);
   const double diagonal = (mesh.bbox_max() - mesh.bbox_min()).norm();
@@ -266,10 +264,7 @@ void add_study(CLI::App& app) {
   sub->add_option("--success-t", a->success_t, "success: final translation error below (mm)")->capture_default_str();
   sub->add_option("--success-r", a->success_r, "success: final rotation error below (deg)")->capture_default_str();
   sub->add_option("--seed", a->seed, "random seed")->capture_default_str();
-  sub->add_option("--restarts", a->restarts, "vvs-full: retries from perturbed starts when an attempt fails")->capture_default_str();
-  sub->add_option("--search", a->search, "vvs-full: restart from the best of this many poses within the ranges")->capture_default_str();
-  sub->add_option("--restart-mm", a->restart_mm, "vvs-full: largest restart shift per axis (mm)")->capture_default_str();
-  sub->add_option("--restart-deg", a->restart_deg, "vvs-full: largest restart turn per axis (deg)")->capture_default_str();
+  add_restart_options(sub, a->restart, false);  // vvs-full's
   sub->add_option("--invariant-tolerance", a->invariant_tolerance, "vvs: largest deviation of the unused invariants at a match")
       ->capture_default_str();
   sub->add_option("--out", a->out, "folder for study.csv and success.png");

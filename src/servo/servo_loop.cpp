@@ -93,9 +93,11 @@ Eigen::MatrixXd complement_of_roll(const core::Pose& T, const RevolutionAxis& ax
 }
 
 // One run of eq. (1) with one feature set from T, appending to r.history (the paper's features
-// are recorded whatever the set). Leaves T at the last pose where every plane cut the object.
+// are recorded whatever the set). Leaves T at the last pose where every plane cut the object
+// and v observed there; `v_at_T`: v already holds the view at T (a previous phase's end).
 Status run_phase(slicing::PlaneSlicer& slicer, core::Pose& T, const Desired& desired, const features::FeatureSet& set,
-                 const features::FeatureSet& paper, const ServoOptions& opt, int phase, ServoResult& r, features::View& v) {
+                 const features::FeatureSet& paper, const ServoOptions& opt, int phase, ServoResult& r, features::View& v,
+                 bool v_at_T = false) {
   const Eigen::VectorXd s_star = features::feature_vector(desired.view, set);
   const Eigen::VectorXd p_star = features::feature_vector(desired.view, paper);
   const double max_t = opt.max_step_mm > 0 ? opt.max_step_mm : 0.1 * slicer.bbox_diagonal();
@@ -104,7 +106,7 @@ Status run_phase(slicing::PlaneSlicer& slicer, core::Pose& T, const Desired& des
   core::Vector6d step = core::Vector6d::Zero();
   double best = std::numeric_limits<double>::infinity();
   for (int k = 0, best_k = 0;; ++k, ++r.iterations) {
-    features::observe(slicer, opt.probe, T, v);
+    if (k > 0 || !v_at_T) features::observe(slicer, opt.probe, T, v);
     // A step that loses a section is halved from the previous pose (at most 10 times).
     for (int h = 0; v.missing >= 0 && k > 0 && h < 10; ++h) {
       step *= 0.5;
@@ -159,7 +161,7 @@ ServoResult attempt(slicing::PlaneSlicer& slicer, const core::Pose& T0, const De
   if (opt.features == FeatureChoice::extended) {
     r.status = run_phase(slicer, T, desired, features::extended_features(), paper, opt, 0, r, v);
     if (r.status != Status::lost_section && r.status != Status::max_iterations)
-      r.status = run_phase(slicer, T, desired, paper, paper, opt, 1, r, v);
+      r.status = run_phase(slicer, T, desired, paper, paper, opt, 1, r, v, true);
   } else {
     r.status = run_phase(slicer, T, desired, paper, paper, opt, 0, r, v);
   }

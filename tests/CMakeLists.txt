@@ -16,7 +16,7 @@ usvs_test(test_slicing usvs_slicing usvs_cgal_reference usvs_features usvs_momen
 usvs_test(test_servo usvs_servo usvs_phantoms)
 usvs_test(test_io usvs_io usvs_slicing usvs_features usvs_moments)
 
-# The command-line contract for bad input (cli.md): exit 2, one line on stderr, nothing on stdout.
+# The command-line contract for bad input (docs/cli.md): exit 2, one line on stderr, nothing on stdout.
 if(TARGET usvs)
   add_test(NAME cli_bad_input
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_bad_input.sh $<TARGET_FILE:usvs> ${CMAKE_CURRENT_BINARY_DIR}/cli_bad_input)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The CLI contract for bad input (cli.md): exit status exactly 2, exactly one non-empty line on
+# The CLI contract for bad input (docs/cli.md): exit status exactly 2, exactly one non-empty line on
 # stderr, nothing on stdout; and --version / --help exit 0.
 # Usage: cli_bad_input.sh USVS_BINARY SCRATCH_DIR
 set -u
@@ -109,7 +109,7 @@ bad servo_goal_misses servo --mesh oct.off "$start" --goal=0,0,-500,0,0,0
 bad servo_open_mesh servo --mesh open.off "$start" "$goal"
 bad servo_negative_search servo --mesh oct.off "$start" "$goal" --search=-5
 
-# usvs register: bad case files (cli.md's format).
+# usvs register: bad case files (docs/cli.md's format).
 case_with() {  # $1 file, $2 the case's JSON
   printf '%s\n' "$2" > "$1"
 }

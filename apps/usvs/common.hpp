@@ -44,7 +44,7 @@ void check_restarts(const RestartArgs& r);
 /// Checks them and sets them in `opt`, for opt.probe.
 void apply_restarts(const RestartArgs& r, servo::ServoOptions& opt);
 
-/// Set by a subcommand: 1 when the work ran but did not succeed (cli.md).
+/// Set by a subcommand: 1 when the work ran but did not succeed (docs/cli.md).
 inline int exit_status = 0;
 
 // Subcommand registration: each adds itself to the app and sets its callback.

@@ -1,4 +1,4 @@
-// usvs: moment-based multi-plane ultrasound visual servoing and registration (cli.md).
+// usvs: moment-based multi-plane ultrasound visual servoing and registration (docs/cli.md).
 #include <filesystem>
 #include <iostream>
 

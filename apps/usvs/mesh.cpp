@@ -1,4 +1,4 @@
-// usvs mesh: segments a volume into a closed, outward-oriented surface mesh (cli.md).
+// usvs mesh: segments a volume into a closed, outward-oriented surface mesh (docs/cli.md).
 #include <algorithm>
 #include <cctype>
 #include <chrono>

@@ -1,5 +1,5 @@
 // usvs register CASE.json: registration by multi-plane virtual visual servoing (paper IV), or
-// PCL's ICP on the same data (--method icp|icp-plane). The case format is in cli.md.
+// PCL's ICP on the same data (--method icp|icp-plane). The case format is in docs/cli.md.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -469,7 +469,7 @@ void add_table(CLI::App& app) {
 
 void add_register(CLI::App& app) {
   auto a = std::make_shared<RegisterArgs>();
-  CLI::App* sub = app.add_subcommand("register", "Register intraoperative images to preoperative data (case file, cli.md)");
+  CLI::App* sub = app.add_subcommand("register", "Register intraoperative images to preoperative data (case file, docs/cli.md)");
   sub->add_option("case", a->case_file, "case file (JSON)")->required();
   sub->add_option("--method", a->method, "vvs (multi-plane virtual visual servoing), icp or icp-plane (PCL)")->capture_default_str();
   sub->add_option("--matrix", a->matrix, "full or simplified (vvs)")->capture_default_str();

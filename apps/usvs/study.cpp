@@ -1,5 +1,5 @@
 // usvs study: the basin of convergence. N registrations of a mesh against itself from random
-// starts, for each method, on all cores (cli.md).
+// starts, for each method, on all cores (docs/cli.md).
 #include <algorithm>
 #include <atomic>
 #include <chrono>

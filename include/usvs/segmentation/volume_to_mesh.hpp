@@ -13,7 +13,7 @@ namespace usvs::segmentation {
 /// honoured; mm).
 ///
 /// The object is where the trilinearly interpolated value is above `iso` (`below`: below
-/// it), cli.md's rule; beyond the voxel centres' box counts as background, so an object that
+/// it), docs/cli.md's rule; beyond the voxel centres' box counts as background, so an object that
 /// touches the box is closed along it. Every connected piece is kept (each seeded from its
 /// own voxels, so small ones are not missed); a cavity gives an inner, inward-facing shell.
 ///

@@ -1,6 +1,7 @@
 // Closed-loop servoing: reaching goals from random starts, and reporting failures honestly.
 #include <gtest/gtest.h>
 
+#include <Eigen/QR>
 #include <random>
 
 #include "usvs/core/shapes.hpp"
@@ -70,6 +71,23 @@ TEST(ControlLaw, IsMinusLambdaInverseForSquareMatrices) {
   const Eigen::VectorXd e12 = Eigen::VectorXd::Random(12);
   const core::Vector6d v = servo::control_law(L12, e12, 1.0);
   EXPECT_LT((L12.transpose() * (L12 * v + e12)).norm(), 1e-10);
+}
+
+// In a subspace of the twists (basis N, 6 x 5: the roll of a body of revolution left out) the
+// law solves for the five coordinates of the twist: the normal equations of L N hold, and the
+// twist N v is orthogonal to the left-out direction.
+TEST(ControlLaw, SolvesInASubspaceOfTheTwists) {
+  const Eigen::MatrixXd L = Eigen::MatrixXd::Random(12, 6);
+  const Eigen::VectorXd e = Eigen::VectorXd::Random(12);
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(Eigen::MatrixXd(Eigen::VectorXd::Random(6).normalized()));
+  const Eigen::MatrixXd Q = qr.householderQ();
+  const Eigen::MatrixXd N = Q.rightCols(5);
+  const Eigen::VectorXd v = servo::control_law(L * N, e, 1.0);
+  ASSERT_EQ(v.size(), 5);
+  EXPECT_LT(((L * N).transpose() * (L * N * v + e)).norm(), 1e-10);
+  const core::Vector6d twist = N * v;
+  EXPECT_LT(std::abs(Q.col(0).dot(twist)), 1e-12);
+  EXPECT_THROW((void)servo::control_law(L, Eigen::VectorXd::Random(6), 1.0), std::invalid_argument);
 }
 
 TEST(ControlLaw, StepLimit) {

@@ -2,10 +2,13 @@
 
 #include <Eigen/SVD>
 #include <algorithm>
+#include <stdexcept>
 
 namespace usvs::servo {
 
-core::Vector6d control_law(const Eigen::MatrixXd& L_s, const Eigen::VectorXd& error, double lambda, double damping) {
+Eigen::VectorXd control_law(const Eigen::MatrixXd& L_s, const Eigen::VectorXd& error, double lambda, double damping) {
+  if (L_s.rows() == 0 || L_s.cols() == 0 || L_s.rows() != error.size())
+    throw std::invalid_argument("control_law: the interaction matrix has no entries or does not match the error");
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(L_s, Eigen::ComputeThinU | Eigen::ComputeThinV);
   const Eigen::VectorXd& sv = svd.singularValues();
   const double mu2 = damping * damping * sv(0) * sv(0);

@@ -139,8 +139,10 @@ Status run_phase(slicing::PlaneSlicer& slicer, core::Pose& T, const Desired& des
                                                              : features::interaction_simplified(v, set);
     if (!L.allFinite()) return Status::singular_matrix;
     if (opt.symmetry) {
+      // Eq. (1) in the five coordinates of the twists without the roll, mapped back: v = N v_N.
       const Eigen::MatrixXd N = complement_of_roll(T, *opt.symmetry);
-      step = limit_step(N * control_law(L * N, e, opt.gain, opt.damping), max_t, max_r);
+      const Eigen::VectorXd v_N = control_law(L * N, e, opt.gain, opt.damping);
+      step = limit_step(N * v_N, max_t, max_r);
     } else {
       step = limit_step(control_law(L, e, opt.gain, opt.damping), max_t, max_r);
     }

@@ -31,7 +31,7 @@ target_link_libraries(usvs_slicing PUBLIC usvs_core)
 usvs_stage(moments moments/contour_moments.cpp)
 target_link_libraries(usvs_moments PUBLIC usvs_core)
 
-usvs_stage(features features/features.cpp features/interaction.cpp features/probe.cpp)
+usvs_stage(features features/features.cpp features/interaction.cpp features/probe.cpp features/field_of_view.cpp)
 target_link_libraries(usvs_features PUBLIC usvs_moments usvs_slicing)
 
 # CGAL's own Polygon_mesh_slicer, the reference that tests and benchmarks compare with.

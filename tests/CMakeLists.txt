@@ -11,6 +11,7 @@ endfunction()
 
 usvs_test(test_pose usvs_core)
 usvs_test(test_interaction usvs_features)
+usvs_test(test_field_of_view usvs_features)
 usvs_test(test_moments usvs_moments usvs_features ${OpenCV_LIBS})
 usvs_test(test_slicing usvs_slicing usvs_cgal_reference usvs_features usvs_moments)
 usvs_test(test_servo usvs_servo usvs_phantoms)

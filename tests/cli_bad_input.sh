@@ -86,6 +86,15 @@ bad missing_file features --mesh no_such_file.off "$good_pose"
 bad garbage_stl features --mesh garbage.stl "$good_pose"
 bad empty_file features --mesh empty.off "$good_pose"
 bad open_mesh features --mesh open.off "$good_pose"
+# usvs features: bad fields of view (docs/cli.md).
+bad fov_kind features --mesh oct.off "$good_pose" --fov circle:0,0,1
+bad fov_short features --mesh oct.off "$good_pose" --fov rect:0,1,2
+bad fov_order features --mesh oct.off "$good_pose" --fov rect:5,1,0,10
+bad fov_nan features --mesh oct.off "$good_pose" --fov-us1 rect:0,1,0,nan
+bad fov_angle features --mesh oct.off "$good_pose" --fov-us2 fan:0,0,120,10,50
+bad fov_radii features --mesh oct.off "$good_pose" --fov fan:0,-10,30,50,20
+bad fov_outside features --mesh oct.off "$good_pose" --fov rect:100,200,100,200
+good fov_ok features --mesh oct.off "$good_pose" --fov fan:0,-30,30,20,60 --fov-us0 rect:-10,10,-10,10 --json
 # usvs features: bad poses.
 bad nan_pose features --mesh oct.off --pose=1,2,3,nan,0,0
 bad short_pose features --mesh oct.off --pose=1,2,3

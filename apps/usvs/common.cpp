@@ -86,6 +86,28 @@ void apply_restarts(const RestartArgs& r, servo::ServoOptions& opt) {
   opt.restart_deg = r.restart_deg;
 }
 
+void add_fov_options(CLI::App* sub, FovArgs& f) {
+  sub->add_option("--fov", f.all, "field of view of every plane: none, rect:XMIN,XMAX,YMIN,YMAX or "
+                                  "fan:APEX_X,APEX_Y,HALF_ANGLE_DEG,R_MIN,R_MAX (mm, deg; plane coordinates)")
+      ->capture_default_str();
+  for (int i = 0; i < 3; ++i)
+    sub->add_option("--fov-us" + std::to_string(i), f.plane[i], std::string("field of view of ") + features::plane_name(i) + " (overrides --fov)");
+}
+
+features::ProbeFov parse_fov_args(const FovArgs& f) {
+  features::ProbeFov fov;
+  const features::FieldOfView all = features::parse_fov(f.all, "--fov");
+  for (int i = 0; i < 3; ++i)
+    fov[i] = f.plane[i].empty() ? all : features::parse_fov(f.plane[i], "--fov-us" + std::to_string(i));
+  return fov;
+}
+
+json fov_json(const features::ProbeFov& fov) {
+  json j = json::object();
+  for (int i = 0; i < 3; ++i) j[features::plane_name(i)] = fov[i].spec();
+  return j;
+}
+
 double peak_rss_mb() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);

@@ -44,6 +44,16 @@ void check_restarts(const RestartArgs& r);
 /// Checks them and sets them in `opt`, for opt.probe.
 void apply_restarts(const RestartArgs& r, servo::ServoOptions& opt);
 
+/// The field of view of each plane (docs/cli.md): --fov for all three, --fov-us0/1/2 for one.
+struct FovArgs {
+  std::string all = "none";
+  std::string plane[3];
+};
+void add_fov_options(CLI::App* sub, FovArgs& f);
+/// Parses them (InputError naming the option on a bad spec).
+[[nodiscard]] features::ProbeFov parse_fov_args(const FovArgs& f);
+[[nodiscard]] json fov_json(const features::ProbeFov& fov);  // {"US0": spec, "US1": ..., "US2": ...}
+
 /// Set by a subcommand: 1 when the work ran but did not succeed (docs/cli.md).
 inline int exit_status = 0;
 

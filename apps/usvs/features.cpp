@@ -12,6 +12,7 @@ namespace usvs::app {
 namespace {
 struct FeaturesArgs {
   std::string mesh, pose, probe = "multi";
+  FovArgs fov;
   bool json = false;
 };
 
@@ -24,18 +25,23 @@ json plane_json(const char* name, const features::PlaneView& p) {
           {"m30", m[3][0]},       {"m21", m[2][1]},                   {"m12", m[1][2]},
           {"m03", m[0][3]},       {"xg", f.xg},                       {"yg", f.yg},
           {"alpha", f.alpha},     {"area", f.area},                   {"phi1", f.phi1},
-          {"phi2", f.phi2}};
+          {"phi2", f.phi2},       {"fov", p.fov.spec()},              {"clipped", p.region.clipped},
+          {"fov_border_mm", p.region.clipped ? p.region.border_length() : 0.0},
+          {"contour_in_fov_mm", p.region.clipped ? p.region.contour_length() : -1.0},
+          {"whole_image", p.whole_image()}};
 }
 
 void run(const FeaturesArgs& a) {
   const features::ProbeKind kind = parse_probe(a.probe);
   const core::Pose T = core::parse_pose(a.pose);
+  const features::ProbeFov fov = parse_fov_args(a.fov);
   slicing::PlaneSlicer slicer(io::load_mesh(a.mesh));
   features::View view;
-  features::observe(slicer, kind, T, view);
+  features::observe(slicer, kind, T, view, true, fov);
   if (view.missing >= 0)
-    throw core::InputError(std::string("plane ") + features::plane_name(view.missing) + " does not cut the object at pose '" +
-                           a.pose + "'");
+    throw core::InputError(std::string("plane ") + features::plane_name(view.missing) +
+                           (view.planes[view.missing].section.empty() ? " does not cut the object" : " does not see the object in its field of view") +
+                           " at pose '" + a.pose + "'");
   const features::FeatureSet set = features::paper_features(kind);
   const Eigen::VectorXd s = features::feature_vector(view, set);
   const Eigen::MatrixXd L = features::interaction_full(view, set);
@@ -47,15 +53,26 @@ void run(const FeaturesArgs& a) {
   j["L_full"] = to_json(L);
   if (kind == features::ProbeKind::multi) j["L_simplified"] = to_json(features::interaction_simplified(view, set));
   j["singular_values_full"] = vec_json(sv);
+  j["fov"] = fov_json(fov);
+  // A plane whose field of view lies inside the object sees no edge: its rows are zero.
+  json blind = json::array();
+  for (std::size_t i = 0; i < view.planes.size(); ++i)
+    if (view.planes[i].whole_image()) blind.push_back(features::plane_name(int(i)));
+  if (!blind.empty()) {
+    j["status"] = "unobservable";
+    j["warning"] = "the object covers the whole field of view of " + blind.dump() + ": no information (zero rows)";
+    std::fprintf(stderr, "features: warning: %s\n", j["warning"].get<std::string>().c_str());
+  }
   if (a.json) {
     print_json(j);
     return;
   }
   for (std::size_t i = 0; i < view.planes.size(); ++i) {
     const auto& p = view.planes[i];
-    std::printf("%s: %zu loop(s), %zu segments, area %.4f mm2, centroid (%.4f, %.4f) mm, alpha %.3f deg, phi1 %.5f, phi2 %.5f\n",
+    std::printf("%s: %zu loop(s), %zu segments, area %.4f mm2, centroid (%.4f, %.4f) mm, alpha %.3f deg, phi1 %.5f, phi2 %.5f%s\n",
                 features::plane_name(int(i)), p.section.loops.size(), p.section.num_segments(), p.features.area,
-                p.features.xg, p.features.yg, p.features.alpha * 180 / M_PI, p.features.phi1, p.features.phi2);
+                p.features.xg, p.features.yg, p.features.alpha * 180 / M_PI, p.features.phi1, p.features.phi2,
+                p.region.clipped ? (", clipped by " + p.fov.spec()).c_str() : "");
   }
   std::printf("s = [%s]\n", j["s"].dump().c_str());
   std::printf("singular values of L_full: [%s]\n", j["singular_values_full"].dump().c_str());
@@ -68,6 +85,7 @@ void add_features(CLI::App& app) {
   sub->add_option("--mesh", a->mesh, "closed surface mesh (STL, OBJ, PLY, OFF, ...), mm")->required();
   sub->add_option("--pose", a->pose, "probe pose tx,ty,tz,rx,ry,rz (mm, theta*u deg), 16 numbers (4x4) or a file")->required();
   sub->add_option("--probe", a->probe, "multi (US0, US1, US2) or single (US0)")->capture_default_str();
+  add_fov_options(sub, a->fov);
   sub->add_flag("--json", a->json, "print one JSON document on stdout");
   sub->callback([a] { run(*a); });
 }

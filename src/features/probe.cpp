@@ -21,36 +21,52 @@ core::Pose probe_T_plane(int i) {
 
 namespace {
 // phi2 is a feature of the single-plane set only.
-void finish(PlaneView& p, bool interaction, ProbeKind kind) {
+// Without a field of view, or when it cuts nothing off, the region is the section itself and
+// the rows come from the closed contour (bit for bit as without one).
+void finish(PlaneView& p, bool interaction, ProbeKind kind, const FieldOfView& fov) {
+  p.fov = fov;
+  if (fov.none()) p.region = ClippedSection{};
+  else p.region = clip(p.section, fov);
+  const bool with_phi2 = kind == ProbeKind::single;
+  if (p.region.clipped) {
+    p.moments = moments_of(p.region);
+    p.features = features_of(p.moments);
+    if (interaction) p.interaction = interaction_of(p.region, p.moments, with_phi2);
+    return;
+  }
   p.moments = moments::moments_of(p.section);
   p.features = features_of(p.moments);
-  if (interaction) p.interaction = interaction_of(p.section, p.moments, kind == ProbeKind::single);
+  if (interaction) p.interaction = interaction_of(p.section, p.moments, with_phi2);
 }
 
 void find_missing(View& view) {
-  view.missing = -1;
-  for (std::size_t i = 0; i < view.planes.size() && view.missing < 0; ++i)
-    if (view.planes[i].section.empty() || !(view.planes[i].moments.area() > 0)) view.missing = int(i);
+  view.missing = view.whole_image = -1;
+  for (std::size_t i = 0; i < view.planes.size(); ++i) {
+    const PlaneView& p = view.planes[i];
+    if (view.missing < 0 && (p.section.empty() || !(p.moments.area() > 0))) view.missing = int(i);
+    if (view.whole_image < 0 && p.whole_image()) view.whole_image = int(i);
+  }
 }
 }  // namespace
 
-void observe(slicing::PlaneSlicer& slicer, ProbeKind kind, const core::Pose& O_T_P, View& view, bool interaction) {
+void observe(slicing::PlaneSlicer& slicer, ProbeKind kind, const core::Pose& O_T_P, View& view, bool interaction,
+             const ProbeFov& fov) {
   view.kind = kind;
   view.planes.resize(num_planes(kind));
   for (int i = 0; i < num_planes(kind); ++i) {
     slicer.slice(O_T_P * probe_T_plane(i), view.planes[i].section, i);  // slot i: the plane moves little between calls
-    finish(view.planes[i], interaction, kind);
+    finish(view.planes[i], interaction, kind, fov[i]);
   }
   find_missing(view);
 }
 
-void observe_sections(ProbeKind kind, std::vector<core::Section> sections, View& view) {
+void observe_sections(ProbeKind kind, std::vector<core::Section> sections, View& view, const ProbeFov& fov) {
   if (int(sections.size()) != num_planes(kind)) throw std::invalid_argument("observe_sections: wrong number of planes");
   view.kind = kind;
   view.planes.resize(sections.size());
   for (std::size_t i = 0; i < sections.size(); ++i) {
     view.planes[i].section = std::move(sections[i]);
-    finish(view.planes[i], true, kind);
+    finish(view.planes[i], true, kind, fov[i]);
   }
   find_missing(view);
 }

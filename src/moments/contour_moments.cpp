@@ -47,7 +47,27 @@ Moments moments_of(std::span<const core::Loop> loops) {
   a[0][3] /= 20;
   a[2][1] /= 60;
   a[1][2] /= 60;
+  return moments_from_local(a, c);
+}
 
+void add_triangle_moments(double (&a)[4][4], const Eigen::Vector2d& p, const Eigen::Vector2d& q) {
+  const double x0 = p.x(), y0 = p.y(), x1 = q.x(), y1 = q.y();
+  const double cr = x0 * y1 - x1 * y0;
+  const double xx = x0 * x0 + x0 * x1 + x1 * x1, yy = y0 * y0 + y0 * y1 + y1 * y1;
+  a[0][0] += cr / 2;
+  a[1][0] += cr * (x0 + x1) / 6;
+  a[0][1] += cr * (y0 + y1) / 6;
+  a[2][0] += cr * xx / 12;
+  a[0][2] += cr * yy / 12;
+  a[1][1] += cr * (2 * x0 * y0 + x0 * y1 + x1 * y0 + 2 * x1 * y1) / 24;
+  a[3][0] += cr * (x0 + x1) * (x0 * x0 + x1 * x1) / 20;
+  a[0][3] += cr * (y0 + y1) * (y0 * y0 + y1 * y1) / 20;
+  a[2][1] += cr * (x0 * x0 * (3 * y0 + y1) + 2 * x0 * x1 * (y0 + y1) + x1 * x1 * (y0 + 3 * y1)) / 60;
+  a[1][2] += cr * (y0 * y0 * (3 * x0 + x1) + 2 * y0 * y1 * (x0 + x1) + y1 * y1 * (x0 + 3 * x1)) / 60;
+}
+
+Moments moments_from_local(const double (&a)[4][4], const Eigen::Vector2d& c) {
+  Moments M;
   // Central moments from the local ones (shift by the local centroid g).
   const double gx = a[1][0] / a[0][0], gy = a[0][1] / a[0][0];
   auto& mu = M.mu;

@@ -23,4 +23,10 @@ struct PlaneInteraction {
 /// the integrals take a 2-point instead of a 3-point rule: about half the work.
 [[nodiscard]] PlaneInteraction interaction_of(const core::Section& s, const moments::Moments& M, bool with_phi2 = true);
 
+struct ClippedSection;
+/// Rows for a section clipped by a field of view, R = S ∩ W with moments M = moments_of(r):
+/// every column a line integral over the object's contour inside W only, since the image
+/// border does not move in the image (docs/field-of-view.md). R = W gives zero rows.
+[[nodiscard]] PlaneInteraction interaction_of(const ClippedSection& r, const moments::Moments& M, bool with_phi2 = true);
+
 }  // namespace usvs::features

@@ -6,6 +6,7 @@
 
 #include "usvs/core/pose.hpp"
 #include "usvs/features/features.hpp"
+#include "usvs/features/field_of_view.hpp"
 #include "usvs/features/interaction.hpp"
 #include "usvs/slicing/plane_slicer.hpp"
 
@@ -22,24 +23,33 @@ enum class ProbeKind { multi, single };
 [[nodiscard]] core::Pose probe_T_plane(int i);
 
 struct PlaneView {
-  core::Section section;
+  core::Section section;  ///< the whole section of the plane (not clipped)
+  FieldOfView fov;        ///< what the plane images
+  /// section ∩ fov, when fov is not none; moments, features and interaction are those of the
+  /// region (of the whole section when nothing was cut off: region.clipped false).
+  ClippedSection region;
   moments::Moments moments;
   PlaneFeatures features;
   PlaneInteraction interaction;  ///< rows in this plane's own frame
+  /// The object covers the whole field of view: no object edge, no information (zero rows).
+  [[nodiscard]] bool whole_image() const { return region.clipped && region.whole_image(); }
 };
 
 struct View {
   ProbeKind kind = ProbeKind::multi;
   std::vector<PlaneView> planes;
   int missing = -1;  ///< the first plane whose section is empty (the plane misses the object), or -1
+  int whole_image = -1;  ///< the first plane whose field of view lies inside the object, or -1
 };
 
 /// Slices the mesh with the probe's planes at O_T_P and computes moments, features and
-/// (when `interaction`) the interaction rows. `view` is reused between calls.
+/// (when `interaction`) the interaction rows. `view` is reused between calls. With a field of
+/// view, each plane's section is clipped by it first (docs/field-of-view.md); a plane whose
+/// region is empty counts as missing.
 void observe(slicing::PlaneSlicer& slicer, ProbeKind kind, const core::Pose& O_T_P, View& view,
-             bool interaction = true);
+             bool interaction = true, const ProbeFov& fov = {});
 /// The same from sections already in the planes' frames (e.g. contours segmented from images).
-void observe_sections(ProbeKind kind, std::vector<core::Section> sections, View& view);
+void observe_sections(ProbeKind kind, std::vector<core::Section> sections, View& view, const ProbeFov& fov = {});
 
 /// One feature of one plane.
 enum class Feature { xg, yg, alpha, sqrt_a, phi1, phi2 };

@@ -20,6 +20,12 @@ struct Moments {
 /// closed form, exact for polygons. Computed about the mean of the points, then shifted, for
 /// precision far from the plane origin.
 [[nodiscard]] Moments moments_of(std::span<const core::Loop> loops);
+/// Adds to a[i][j] the moments of x^i y^j over the signed triangle (0, p, q) (i + j <= 3):
+/// Green's theorem for the segment p -> q with the fan about the origin.
+void add_triangle_moments(double (&a)[4][4], const Eigen::Vector2d& p, const Eigen::Vector2d& q);
+/// The moments from a[i][j] = integral of (x - c.x)^i (y - c.y)^j dA (i + j <= 3), the raw
+/// moments about a reference point c near the region (for precision).
+[[nodiscard]] Moments moments_from_local(const double (&a)[4][4], const Eigen::Vector2d& c);
 [[nodiscard]] inline Moments moments_of(const core::Section& s) { return moments_of(std::span(s.loops)); }
 
 }  // namespace usvs::moments

@@ -13,6 +13,11 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 option(USVS_BUILD_TESTS "Build the tests" ON)
 option(USVS_BUILD_BENCH "Build the benchmarks" ON)
 option(USVS_BUILD_APPS "Build the usvs command-line tool" ON)
+# The Python module (apps/python) is a shared library: every static stage it links is built
+# position-independent. A sanitizer build turns it off (the module would need the sanitizer's
+# runtime preloaded into python).
+option(USVS_BUILD_PYTHON "Build the Python module into build/python" ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -53,4 +58,7 @@ endif()
 if(USVS_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
+endif()
+if(USVS_BUILD_PYTHON)
+  add_subdirectory(apps/python)  # after the tests: it registers its pytest suite with ctest
 endif()

@@ -495,6 +495,13 @@ void bind_core(py::module_& m) {
     if (!a) return std::nullopt;
     return py::make_tuple(a->centre, a->direction);
   }, py::arg("mesh"), py::arg("rel_tol") = 0.02, "(centre, direction) of a body of revolution's axis, or None");
+  m.def("pose_error_modulo_roll", [](py::handle T_est, py::handle T_true, const std::pair<Eigen::Vector3d, Eigen::Vector3d>& axis) {
+    double roll = 0;
+    const core::PoseError e = registration::pose_error_modulo_roll(to_pose(T_est, "T_est"), to_pose(T_true, "T_true"),
+                                                                   {axis.first, axis.second.normalized()}, &roll);
+    return py::make_tuple(e, roll);
+  }, py::arg("T_est"), py::arg("T_true"), py::arg("axis"),
+        "(PoseError, roll_deg): the error with the unobservable turn about axis = (centre, direction) factored out");
   m.def("contour_points_in_probe", [](const std::vector<core::Section>& sections, double spacing_mm) {
     if (sections.size() != 3) throw core::InputError("contour_points_in_probe needs the three planes' sections");
     if (!(spacing_mm > 0)) throw core::InputError("spacing_mm must be > 0");

@@ -60,7 +60,6 @@ void run(const ServoArgs& a) {
   opt.symmetry = registration::revolution_axis(mesh);
   if (opt.symmetry) opt.invariant_tolerance = 1e-4;  // a faceted body's sections change a little as it turns
   servo::ServoResult r = servo::servo(slicer, T0, desired, opt);
-  if (opt.symmetry && r.status == servo::Status::converged) r.status = servo::Status::unobservable;
   const auto e0 = core::pose_error(T0, TG), e1 = core::pose_error(r.pose, TG);
   exit_status = r.success() ? 0 : 1;
   if (!r.unobservable.empty())

@@ -25,7 +25,8 @@ namespace {
 struct StudyArgs {
   std::string mesh, methods = "vvs-full,vvs-simplified,single,icp,icp-plane", out;
   int n = 200;
-  double t_max = 25, r_max = 90, success_t = 1.0, success_r = 1.0, invariant_tolerance = 1e-6;
+  double t_max = 25, r_max = 90, success_t = 1.0, success_r = 1.0;
+  std::optional<double> invariant_tolerance;  // default: by the kind of data (exact sections)
   RestartArgs restart;  // vvs-full's; the search ranges are t_max and r_max
   unsigned seed = 1;
   bool json = false;
@@ -38,7 +39,7 @@ struct Trial {
 
 struct Outcome {
   double t = 0, r = 0, ms = 0;
-  std::string status;
+  std::string status, error;
 };
 
 // Truths at random orientations with the probe origin within a fifth of the object's size of
@@ -73,49 +74,35 @@ std::vector<Trial> draw_trials(slicing::PlaneSlicer& slicer, const core::TriMesh
   return out;
 }
 
-Outcome run_one(const std::string& method, slicing::PlaneSlicer& slicer, const registration::IcpTarget& target, const Trial& t,
-                double diagonal, const StudyArgs& a) {
-  Outcome o;
-  core::Pose T;
-  if (method == "icp" || method == "icp-plane") {
-    std::vector<core::Section> secs(3);
-    for (int i = 0; i < 3; ++i) slicer.slice(t.truth * features::probe_T_plane(i), secs[i]);
-    registration::IcpOptions opt;
-    opt.point_to_plane = method == "icp-plane";
-    opt.max_iterations = 500;
-    opt.max_correspondence_mm = diagonal;
-    const auto pts = registration::contour_points_in_probe(secs, 0.5);
-    const auto t1 = std::chrono::steady_clock::now();
-    const auto r = target.register_points(pts, t.start, opt);
-    o.ms = ms_since(t1);
-    T = r.T;
-    o.status = r.converged ? "converged" : registration::stop_name(r.stop);
-  } else {
-    servo::ServoOptions opt;
-    opt.keep_history = false;
-    if (method == "single") {
-      opt.probe = features::ProbeKind::single;
-    } else if (method == "vvs-paper") {
-      // the paper's law exactly: its six features, the full matrix, one start
-    } else if (method == "vvs-simplified") {
-      opt.matrix = servo::MatrixKind::simplified;
-    } else {
-      opt.features = servo::FeatureChoice::extended;
-      apply_restarts(a.restart, opt);
-      opt.search_mm = a.t_max;
-      opt.search_deg = a.r_max;
-    }
-    opt.invariant_tolerance = a.invariant_tolerance;
-    const servo::Desired d = servo::desired_from_pose(slicer, opt.probe, t.truth);
-    const auto t1 = std::chrono::steady_clock::now();
-    const servo::ServoResult r = servo::servo(slicer, t.start, d, opt);
-    o.ms = ms_since(t1);
-    T = r.pose;
-    o.status = servo::to_string(r.status);
+// One trial with one method: the library's preset (vvs-full's search ranges are the study's
+// t_max and r_max; its restart options and the invariant tolerance as given), the intraoperative
+// data the mesh's exact sections at the truth.
+Outcome run_one(const std::string& method, registration::Registration& reg, const Trial& t, const StudyArgs& a) {
+  registration::Settings s = registration::preset(method);
+  s.servo.keep_history = false;
+  if (method == "vvs-full") {
+    apply_restarts(a.restart, s.servo);
+    s.servo.search_mm = a.t_max;
+    s.servo.search_deg = a.r_max;
   }
-  const auto e = core::pose_error(T, t.truth);
-  o.t = e.t_mm;
-  o.r = e.r_deg;
+  s.invariant_tolerance = a.invariant_tolerance;
+  registration::Acquired in;
+  in.exact = true;
+  in.sections.resize(3);
+  for (int i = 0; i < 3; ++i) reg.slicer().slice(t.truth * features::probe_T_plane(i), in.sections[i]);
+  Outcome o;
+  try {
+    const registration::Result r = reg.run(in, t.start, s);
+    o.ms = r.timings.register_ms;
+    o.status = registration::to_string(r.status);
+    const auto e = core::pose_error(r.preop_T_probe, t.truth);
+    o.t = e.t_mm;
+    o.r = e.r_deg;
+  } catch (const std::exception& e) {  // marked, and the study goes on
+    o.status = "failed";
+    o.t = o.r = INFINITY;
+    o.error = e.what();
+  }
   return o;
 }
 
@@ -170,15 +157,15 @@ void write_plot(const std::string& path, const std::vector<std::string>& methods
 
 void run(const StudyArgs& a) {
   const std::vector<std::string> methods =
-      split_list(a.methods, {"vvs-full", "vvs-paper", "vvs-simplified", "single", "icp", "icp-plane"}, "--methods");
+      split_list(a.methods, registration::preset_names(), "--methods");
   if (a.n < 1 || !(a.t_max >= 0) || !(a.r_max >= 0) || !(a.success_t > 0) || !(a.success_r > 0))
     throw core::InputError("study: --n must be >= 1, the ranges >= 0 and the thresholds > 0");
   check_restarts(a.restart);
-  if (!(a.invariant_tolerance >= 0)) throw core::InputError("study: --invariant-tolerance must be >= 0");
-  const core::TriMesh mesh = io::load_mesh(a.mesh);
-  slicing::PlaneSlicer slicer(mesh);
-  const double diagonal = (mesh.bbox_max() - mesh.bbox_min()).norm();
-  const std::vector<Trial> trials = draw_trials(slicer, mesh, a);
+  if (a.invariant_tolerance && !(*a.invariant_tolerance >= 0)) throw core::InputError("study: --invariant-tolerance must be >= 0");
+  registration::Preop preop;
+  preop.mesh = io::load_mesh(a.mesh);
+  registration::Registration reg(preop);
+  const std::vector<Trial> trials = draw_trials(reg.slicer(), reg.mesh(), a);
 
   const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
   std::vector<std::vector<Outcome>> res(methods.size(), std::vector<Outcome>(trials.size()));
@@ -186,11 +173,10 @@ void run(const StudyArgs& a) {
   const std::size_t total = methods.size() * trials.size();
   std::mutex print;
   auto worker = [&] {
-    slicing::PlaneSlicer s(slicer);  // shares the hierarchy, has its own scratch
-    const registration::IcpTarget target(mesh, 0.5);
+    registration::Registration mine(reg);  // shares the slicer's hierarchy, has its own scratch and ICP target
     for (std::size_t job; (job = next++) < total;) {
       const std::size_t mi = job / trials.size(), i = job % trials.size();
-      res[mi][i] = run_one(methods[mi], s, target, trials[i], diagonal, a);
+      res[mi][i] = run_one(methods[mi], mine, trials[i], a);
       const std::size_t d = ++done;
       std::lock_guard<std::mutex> lock(print);
       const int width = 40, filled = int(width * d / total);
@@ -206,16 +192,29 @@ void run(const StudyArgs& a) {
             {"mesh", a.mesh}, {"seed", a.seed}, {"methods", json::object()}};
   for (std::size_t mi = 0; mi < methods.size(); ++mi) {
     std::vector<double> ts, rs, ms;
-    int ok = 0;
-    for (const auto& o : res[mi]) {
+    int ok = 0, failed = 0;
+    json statuses = json::object(), errors = json::array();
+    for (std::size_t i = 0; i < res[mi].size(); ++i) {
+      const auto& o = res[mi][i];
       ts.push_back(o.t);
       rs.push_back(o.r);
       ms.push_back(o.ms);
       ok += o.t < a.success_t && o.r < a.success_r;
+      statuses[o.status] = statuses.value(o.status, 0) + 1;
+      if (o.status == "failed") {
+        ++failed;
+        errors.push_back({{"run", i}, {"error", o.error}});
+        std::fprintf(stderr, "study: %s, run %zu failed: %s\n", methods[mi].c_str(), i, o.error.c_str());
+      }
     }
     j["methods"][methods[mi]] = {{"success_rate", double(ok) / double(trials.size())}, {"median_t_mm", quantile(ts, 0.5)},
                                  {"median_r_deg", quantile(rs, 0.5)},                 {"p95_t_mm", quantile(ts, 0.95)},
-                                 {"p95_r_deg", quantile(rs, 0.95)},                   {"median_time_ms", quantile(ms, 0.5)}};
+                                 {"p95_r_deg", quantile(rs, 0.95)},                   {"median_time_ms", quantile(ms, 0.5)},
+                                 {"statuses", statuses},                              {"failed", failed}};
+    if (failed > 0) {
+      j["methods"][methods[mi]]["errors"] = errors;
+      exit_status = 1;  // the study went on past them
+    }
   }
   if (!a.out.empty()) {
     std::filesystem::create_directories(a.out);
@@ -246,9 +245,10 @@ void run(const StudyArgs& a) {
   std::printf("%-15s %8s %10s %10s %10s %10s %10s\n", "method", "success", "med mm", "med deg", "p95 mm", "p95 deg", "med ms");
   for (const auto& mname : methods) {
     const json& x = j["methods"][mname];
-    std::printf("%-15s %7.1f%% %10.4f %10.4f %10.4f %10.4f %10.2f\n", mname.c_str(), 100 * x["success_rate"].get<double>(),
+    std::printf("%-15s %7.1f%% %10.4f %10.4f %10.4f %10.4f %10.2f%s\n", mname.c_str(), 100 * x["success_rate"].get<double>(),
                 x["median_t_mm"].get<double>(), x["median_r_deg"].get<double>(), x["p95_t_mm"].get<double>(),
-                x["p95_r_deg"].get<double>(), x["median_time_ms"].get<double>());
+                x["p95_r_deg"].get<double>(), x["median_time_ms"].get<double>(),
+                x["failed"].get<int>() > 0 ? ("  (" + std::to_string(x["failed"].get<int>()) + " failed)").c_str() : "");
   }
 }
 }  // namespace
@@ -265,8 +265,7 @@ void add_study(CLI::App& app) {
   sub->add_option("--success-r", a->success_r, "success: final rotation error below (deg)")->capture_default_str();
   sub->add_option("--seed", a->seed, "random seed")->capture_default_str();
   add_restart_options(sub, a->restart, false);  // vvs-full's
-  sub->add_option("--invariant-tolerance", a->invariant_tolerance, "vvs: largest deviation of the unused invariants at a match")
-      ->capture_default_str();
+  sub->add_option("--invariant-tolerance", a->invariant_tolerance, "vvs: largest deviation of the unused invariants at a match (default 1e-6, 1e-4 for a body of revolution)");
   sub->add_option("--out", a->out, "folder for study.csv and success.png");
   sub->add_flag("--json", a->json, "print one JSON document on stdout");
   sub->callback([a] { run(*a); });

@@ -12,10 +12,18 @@ namespace usvs::imaging {
 
 PlaneImage slice_volume(const core::Volume& volume, const core::Pose& O_T_plane, const SliceGeometry& g, double outside) {
   PlaneImage img;
+  if (!(g.pixel_mm > 0) || !std::isfinite(g.pixel_mm) || !(g.half_width_mm > 0) || !std::isfinite(g.half_width_mm) ||
+      !std::isfinite(g.elevation_limit_mm))
+    throw core::InputError("image geometry: pixel_mm and half_width_mm must be positive and finite");
   const double hx = g.elevation_limit_mm > 0 && g.limit_along_x ? std::min(g.elevation_limit_mm, g.half_width_mm) : g.half_width_mm;
   const double hy = g.elevation_limit_mm > 0 && !g.limit_along_x ? std::min(g.elevation_limit_mm, g.half_width_mm) : g.half_width_mm;
-  img.width = 2 * int(std::floor(hx / g.pixel_mm)) + 1;
-  img.height = 2 * int(std::floor(hy / g.pixel_mm)) + 1;
+  // Sizes in double first: a tiny pixel would overflow an int.
+  const double nx = 2 * std::floor(hx / g.pixel_mm) + 1, ny = 2 * std::floor(hy / g.pixel_mm) + 1;
+  if (nx > 20001 || ny > 20001 || nx * ny > 1e8)
+    throw core::InputError("image geometry: " + std::to_string(nx) + " x " + std::to_string(ny) +
+                           " pixels is too large (half_width_mm / pixel_mm at most 10000, 1e8 pixels in all)");
+  img.width = int(nx);
+  img.height = int(ny);
   img.spacing = Eigen::Vector2d::Constant(g.pixel_mm);
   img.origin = Eigen::Vector2d((img.width - 1) / 2.0, (img.height - 1) / 2.0);
   img.pixels.resize(std::size_t(img.width) * img.height);
@@ -77,7 +85,7 @@ double signed_area(const std::vector<Eigen::Vector2d>& p) {
 }
 }  // namespace
 
-core::Section segment(const PlaneImage& img, const SegmentOptions& o, double* threshold_used) {
+core::Section segment(const PlaneImage& img, const SegmentOptions& o, double* threshold_used, Dropped* dropped) {
   const cv::Mat s = smoothed(img, o.smoothing_mm);
   const double t = threshold_of(s, o);
   if (threshold_used) *threshold_used = t;
@@ -127,10 +135,8 @@ core::Section segment(const PlaneImage& img, const SegmentOptions& o, double* th
     }
   for (std::size_t i = 0; i < seg.size(); ++i) start[seg[i].first] = int(i);
 
-  core::Section out;
+  std::vector<core::Loop> loops;
   std::vector<char> used(seg.size(), 0);
-  double largest = 0;
-  std::vector<double> areas;
   for (std::size_t i = 0; i < seg.size(); ++i) {
     if (used[i]) continue;
     core::Loop loop;
@@ -139,16 +145,62 @@ core::Section segment(const PlaneImage& img, const SegmentOptions& o, double* th
       const Eigen::Vector2d p = crossing(seg[j].first);  // padded pixel coordinates
       loop.points.emplace_back(img.spacing.x() * (p.x() - 1 - img.origin.x()), img.spacing.y() * (p.y() - 1 - img.origin.y()));
     }
-    if (loop.points.size() < 3) continue;
-    const double a = signed_area(loop.points);
-    largest = std::max(largest, std::abs(a));
-    areas.push_back(a);
-    out.loops.push_back(std::move(loop));
+    if (loop.points.size() >= 3) loops.push_back(std::move(loop));
   }
-  // Drop speckle: loops much smaller than the largest.
+  return keep_pieces(std::move(loops), o.min_area_fraction, dropped);
+}
+
+namespace {
+bool inside(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) {
+  bool in = false;
+  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++)
+    if ((poly[i].y() > p.y()) != (poly[j].y() > p.y()) &&
+        p.x() < (poly[j].x() - poly[i].x()) * (p.y() - poly[i].y()) / (poly[j].y() - poly[i].y()) + poly[i].x())
+      in = !in;
+  return in;
+}
+}  // namespace
+
+core::Section keep_pieces(std::vector<core::Loop> loops, double min_fraction, Dropped* dropped) {
+  // Pieces: each outer loop (counter-clockwise) with the holes (clockwise) whose nearest
+  // enclosing outer loop it is. Marching-squares loops never cross, so one vertex decides.
+  const std::size_t n = loops.size();
+  std::vector<double> area(n);
+  for (std::size_t i = 0; i < n; ++i) area[i] = signed_area(loops[i].points);
+  std::vector<int> parent(n, -1);
+  std::vector<double> net(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (area[i] > 0) {
+      net[i] += area[i];
+      continue;
+    }
+    for (std::size_t j = 0; j < n; ++j)
+      if (area[j] > 0 && area[j] > -area[i] && (parent[i] < 0 || area[j] < area[parent[i]]) &&
+          inside(loops[j].points, loops[i].points.front()))
+        parent[i] = int(j);
+    if (parent[i] >= 0) net[parent[i]] += area[i];
+  }
+  double largest = 0;
+  for (std::size_t i = 0; i < n; ++i) largest = std::max(largest, net[i]);
+  const double floor_area = min_fraction * largest;
+  Dropped d;
   core::Section kept;
-  for (std::size_t i = 0; i < out.loops.size(); ++i)
-    if (std::abs(areas[i]) >= o.min_area_fraction * largest) kept.loops.push_back(std::move(out.loops[i]));
+  std::vector<char> keep(n, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    if (area[i] > 0) {
+      keep[i] = net[i] >= floor_area;
+      if (!keep[i]) ++d.pieces, d.area_mm2 += net[i];
+    }
+  for (std::size_t i = 0; i < n; ++i)
+    if (area[i] <= 0) {
+      const bool of_kept = parent[i] >= 0 && keep[parent[i]];
+      if (!of_kept) continue;  // a hole of a dropped piece (or of nothing) goes with it
+      keep[i] = -area[i] >= floor_area;
+      if (!keep[i]) ++d.holes, d.hole_area_mm2 += -area[i];
+    }
+  for (std::size_t i = 0; i < n; ++i)
+    if (keep[i]) kept.loops.push_back(std::move(loops[i]));
+  if (dropped) *dropped = d;
   return kept;
 }
 

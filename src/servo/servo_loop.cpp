@@ -274,6 +274,8 @@ ServoResult servo(slicing::PlaneSlicer& slicer, const core::Pose& T0, const Desi
     r.restarts = int(i) + 1;
     if (better(r, res)) res = std::move(r);
   }
+  // A body of revolution: everything the data show matched, but the roll is not among it.
+  if (opt.symmetry && res.status == Status::converged) res.status = Status::unobservable;
   res.iterations = total;
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count();
   res.ms_per_iteration = ms / std::max(1, total);

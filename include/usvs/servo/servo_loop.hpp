@@ -76,7 +76,8 @@ struct ServoOptions {
   double search_deg = 90;
   /// A known axis of revolution: the probe's roll about it is not driven (the twist is kept
   /// orthogonal to it), so the loop converges on the five motions the features can see; the
-  /// result names the roll as unobservable.
+  /// result names the roll as unobservable, and a match is `unobservable`, never `converged`
+  /// (the pose is known up to the roll).
   std::optional<RevolutionAxis> symmetry;
   bool keep_history = true;
 };

@@ -75,14 +75,11 @@ void report(benchmark::State& state, const Case& c, const core::Pose& T, double 
   state.counters["iterations"] = iterations;
 }
 
-// As `usvs register` runs it: extended features then the paper's six, full matrix, restarts
-// (unused here: the first attempt converges).
+// As `usvs register` runs it, the preset "vvs-full": extended features then the paper's six,
+// full matrix, restarts (unused here: the first attempt converges).
 void BM_Registration_Vvs(benchmark::State& state) {
   Case& c = fixture(int(state.range(0)));
-  servo::ServoOptions opt;
-  opt.features = servo::FeatureChoice::extended;
-  opt.restarts = 64;
-  opt.search_samples = 1000;
+  servo::ServoOptions opt = registration::preset("vvs-full").servo;
   opt.keep_history = false;
   registration::RegistrationResult r;
   for (auto _ : state) {
@@ -100,10 +97,10 @@ void BM_Registration_Vvs(benchmark::State& state) {
 // batched queries. The kd-tree is built once, in IcpTarget, and passed in.
 void BM_Registration_Icp(benchmark::State& state) {
   Case& c = fixture(int(state.range(0)));
-  registration::IcpOptions opt;
-  opt.point_to_plane = state.range(1) == 1;
+  // The presets "icp" and "icp-plane", with a fixed correspondence distance (the preset's is
+  // the mesh's diagonal, set by Registration).
+  registration::IcpOptions opt = registration::preset(state.range(1) == 1 ? "icp-plane" : "icp").icp;
   opt.batched_queries = state.range(2) == 1;
-  opt.max_iterations = 500;
   opt.max_correspondence_mm = 10;
   registration::IcpResult r;
   for (auto _ : state) {

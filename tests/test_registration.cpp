@@ -130,7 +130,7 @@ TEST(Registration, ImagesFromAVolumeInAnotherFrame) {
   opt.residual_tolerance = 0.05;
   opt.symmetry = axis;
   const auto r = registration::register_vvs(s, registration::desired_from_sections(features::ProbeKind::multi, secs), init, opt);
-  EXPECT_EQ(r.servo.status, servo::Status::converged) << servo::to_string(r.servo.status);
+  EXPECT_EQ(r.servo.status, servo::Status::unobservable) << servo::to_string(r.servo.status);  // the egg's roll
   const core::PoseError e = registration::pose_error_modulo_roll(r.servo.pose, truth, *axis);
   EXPECT_LT(e.t_mm, 1.0);
   EXPECT_LT(e.r_deg, 2.0);

@@ -192,11 +192,12 @@ TEST(Servo, BodyOfRevolutionRollIsUnobservable) {
   const servo::ServoResult r = servo::servo(slicer, start, servo::desired_from_pose(slicer, opt.probe, goal), opt);
   EXPECT_TRUE(r.status == servo::Status::unobservable || r.status == servo::Status::feature_alias) << servo::to_string(r.status);
   EXPECT_LT(r.singular_values(5), 1e-2 * r.singular_values(0));
-  // Given the axis, the roll is left alone and named; the other five motions converge.
+  // Given the axis, the roll is left alone and named; the other five motions converge, and
+  // the status says that the pose is known up to the roll (never converged).
   opt.symmetry = servo::RevolutionAxis{Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitX()};
   opt.invariant_tolerance = 1e-4;  // turned about its axis, the faceted egg's sections change by about 1e-5
   const servo::ServoResult q = servo::servo(slicer, start, servo::desired_from_pose(slicer, opt.probe, goal), opt);
-  EXPECT_EQ(q.status, servo::Status::converged) << servo::to_string(q.status);
+  EXPECT_EQ(q.status, servo::Status::unobservable) << servo::to_string(q.status);
   EXPECT_NE(q.unobservable.find("rotation about the object's axis"), std::string::npos) << q.unobservable;
   // The remaining pose error is (mostly) a turn about the egg's axis.
   const core::Pose E = r.pose.inverse() * goal;

@@ -18,7 +18,7 @@ vtk_module_autoinit(TARGETS usvs_io MODULES ${usvs_vtk_modules})
 
 # Volumes -> surface meshes: CGAL Mesh_3 from a grey image, in one translation unit
 # (~60 s and 3.3 GB to compile).
-usvs_stage(segmentation segmentation/volume_to_mesh.cpp)
+usvs_stage(segmentation segmentation/volume_to_mesh.cpp segmentation/object_field.cpp segmentation/mesh_pieces.cpp)
 target_link_libraries(usvs_segmentation PUBLIC usvs_core PRIVATE usvs_io CGAL::CGAL CGAL::CGAL_ImageIO)
 if(USVS_MESH3_PARALLEL)
   target_link_libraries(usvs_segmentation PRIVATE CGAL::TBB_support)

@@ -34,3 +34,9 @@ usvs_test(test_front_door usvs_registration usvs_imaging usvs_phantoms nlohmann_
 if(TARGET usvs)
   target_compile_definitions(test_front_door PRIVATE USVS_BINARY="$<TARGET_FILE:usvs>")
 endif()
+usvs_test(test_segmentation usvs_io usvs_segmentation)
+# usvs mesh leaves nothing in the working directory, on success or failure (docs/cli.md).
+if(TARGET usvs)
+  add_test(NAME cli_mesh_workdir
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_mesh_workdir.sh $<TARGET_FILE:usvs> ${PROJECT_SOURCE_DIR}/tests/data/spine_crop_12.mha)
+endif()

@@ -402,7 +402,11 @@ TEST(VolumeToMesh, KeepsEveryPieceAndClosesAtTheBox) {
   // Two separate balls, one of them small, and a third cut by the volume's box.
   const core::Volume v =
       balls({{{-8, 0, 0}, 5}, {{8, 2, 0}, 2.5}, {{0, 0, 12}, 4}}, {-15, -8, -8}, {15, 8, 12}, 0.5, Eigen::Matrix3d::Identity(), {0, 0, 0});
-  const core::TriMesh m = segmentation::volume_to_mesh(v, 50, false, 1.0);
+  segmentation::MeshOptions o;
+  o.iso = 50;
+  o.facet_size_mm = 1.0;
+  o.facet_distance_mm = 0.05;  // finer than the default (half a voxel), for the closed-form volume
+  const core::TriMesh m = segmentation::volume_to_mesh(v, o);
   EXPECT_TRUE(io::check_mesh(m).ok());
   EXPECT_EQ(pieces(m), 3u);
   const double whole = 4.0 / 3 * M_PI * (125 + 15.625), half = 2.0 / 3 * M_PI * 64;

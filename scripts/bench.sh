@@ -21,3 +21,6 @@ for n in 22 71 224; do
     grep -oE '"(faces|prepare_ms|ms_per_iteration|peak_rss_mb)": [0-9.e+-]+' | tr '\n' ' '
   echo
 done
+
+echo "usvs mesh on real volumes (docs/benchmarks.md, meshing):"
+bash scripts/bench-mesh.sh

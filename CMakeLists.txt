@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-project(usvs VERSION 0.1.0 LANGUAGES C CXX)  # C is needed by VTK's MPI component (via PCL)
+project(usvs VERSION 0.1.0 LANGUAGES C CXX)  # C: ITK's HDF5 and PCL's VTK look for a C compiler
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -31,9 +31,11 @@ endfunction()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(CGAL 5.5 REQUIRED COMPONENTS ImageIO)   # CGAL::CGAL, CGAL::CGAL_ImageIO (INRIMAGE, Mesh_3 images)
-find_package(ZLIB REQUIRED)                          # NRRD gzip, NIfTI payload checks
-# VTK: MetaImage and NIfTI readers and writers (src/io/volume_io.cpp only).
-find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel CommonMath CommonExecutionModel IOImage)
+find_package(ZLIB REQUIRED)                          # compressed volume payloads checked before reading
+# ITK: MetaImage, NRRD, NIfTI and DICOM (GDCM) readers and writers (src/io/volume_itk.cpp only).
+# Debian's ITKConfig also looks for HDF5 (hence the C language above); its GDCM targets name
+# command-line tools of libgdcm-tools, which it reports as missing files when absent (harmless).
+find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIOMeta ITKIONRRD ITKIONIFTI ITKIOGDCM)
 option(USVS_MESH3_PARALLEL "CGAL Mesh_3 with TBB (2-3x faster, not deterministic run to run)" OFF)
 if(USVS_MESH3_PARALLEL)
   find_package(TBB REQUIRED)

@@ -11,10 +11,13 @@ target_link_libraries(usvs_core PUBLIC Eigen3::Eigen)
 usvs_stage(phantoms phantoms/phantoms.cpp phantoms/mesh_union.cpp phantoms/volumes.cpp)
 target_link_libraries(usvs_phantoms PUBLIC usvs_core PRIVATE CGAL::CGAL)
 
-usvs_stage(io io/mesh_io.cpp io/mesh_orient.cpp io/volume_io.cpp io/volume_nrrd.cpp io/volume_inr.cpp)
-set(usvs_vtk_modules VTK::CommonCore VTK::CommonDataModel VTK::CommonMath VTK::CommonExecutionModel VTK::IOImage)
-target_link_libraries(usvs_io PUBLIC usvs_core PRIVATE assimp::assimp CGAL::CGAL CGAL::CGAL_ImageIO ZLIB::ZLIB ${usvs_vtk_modules})
-vtk_module_autoinit(TARGETS usvs_io MODULES ${usvs_vtk_modules})
+usvs_stage(io io/mesh_io.cpp io/mesh_orient.cpp io/volume_io.cpp io/volume_payload.cpp io/volume_itk.cpp io/volume_inr.cpp)
+target_link_libraries(usvs_io PUBLIC usvs_core PRIVATE assimp::assimp CGAL::CGAL CGAL::CGAL_ImageIO ZLIB::ZLIB ${ITK_LIBRARIES})
+# ITK's headers only where they are used; /usr/include, which ITK lists too, stays a system
+# directory (as -I it would break the C++ headers' #include_next).
+set(usvs_itk_includes ${ITK_INCLUDE_DIRS})
+list(REMOVE_ITEM usvs_itk_includes /usr/include)
+set_source_files_properties(io/volume_itk.cpp PROPERTIES INCLUDE_DIRECTORIES "${usvs_itk_includes}")
 
 # Volumes -> surface meshes: CGAL Mesh_3 from a grey image, in one translation unit
 # (~60 s and 3.3 GB to compile).

@@ -150,21 +150,9 @@ TEST(VolumeIo, RoundTripsKeepValuesAndGeometry) {
         const std::string path = file(std::string("rt") + (whole ? "i" : "f") + (D == &L ? "l" : "r") + ext);
         io::save_volume(path, v);
         const core::Volume w = io::load_volume(path);
-        // NIfTI stores geometry in single precision; a left-handed NIfTI volume comes back
-        // with its slices reversed (qform needs a rotation), the same voxels in space.
+        // NIfTI stores geometry in single precision (a left-handed direction as qfac = -1).
         const bool nifti = ext.find(".nii") != std::string::npos;
-        if (nifti && D == &L) {
-          ASSERT_EQ(w.size, v.size);
-          for (int k = 0; k < v.size.z(); ++k)
-            for (int j = 0; j < v.size.y(); ++j)
-              for (int i = 0; i < v.size.x(); ++i) {
-                const Eigen::Vector3d ijk(i, j, k), ijk2(i, j, v.size.z() - 1 - k);
-                ASSERT_EQ(w.at(i, j, v.size.z() - 1 - k), v.at(i, j, k));
-                ASSERT_LT((w.to_world(ijk2) - v.to_world(ijk)).norm(), 1e-5);
-              }
-        } else {
-          expect_same(v, w, nifti ? 2e-6 : 1e-12);
-        }
+        expect_same(v, w, nifti ? 2e-6 : 1e-12);
       }
   // Nothing but the finished files is left behind.
   for (const auto& e : fs::directory_iterator(scratch()))
@@ -178,7 +166,7 @@ TEST(VolumeIo, StoresWholeNumbersCompactly) {
   v.data.assign(64000, 0.f);
   for (std::size_t i = 0; i < v.data.size(); ++i) v.data[i] = float(i % 200);
   io::save_volume(file("u8.nrrd"), v);
-  EXPECT_NE(read_bytes(file("u8.nrrd")).find("type: uint8"), std::string::npos);
+  EXPECT_NE(read_bytes(file("u8.nrrd")).find("type: unsigned char"), std::string::npos);
   io::save_volume(file("u8.mha"), v);
   EXPECT_NE(read_bytes(file("u8.mha")).find("MET_UCHAR"), std::string::npos);
   expect_same(v, io::load_volume(file("u8.mha")));

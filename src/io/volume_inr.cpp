@@ -2,46 +2,11 @@
 #include <CGAL/Image_3.h>
 #include <CGAL/ImageIO.h>
 
-#include <fcntl.h>
-#include <unistd.h>
-
-#include <cstdio>
-#include <mutex>
-
 #include "volume_formats.hpp"
 
 namespace usvs::io::detail {
 
 namespace {
-
-// ImageIO reports its faults with fprintf(stderr); the caller gets an InputError instead, so
-// stderr is pointed at /dev/null while it reads. Process-wide, hence the lock.
-class MuteStderr {
- public:
-  MuteStderr() {
-    std::fflush(stderr);
-    saved_ = ::dup(2);
-    const int null_fd = ::open("/dev/null", O_WRONLY);
-    if (null_fd >= 0) {
-      ::dup2(null_fd, 2);
-      ::close(null_fd);
-    }
-  }
-  ~MuteStderr() {
-    std::fflush(stderr);
-    if (saved_ >= 0) {
-      ::dup2(saved_, 2);
-      ::close(saved_);
-    }
-  }
-  MuteStderr(const MuteStderr&) = delete;
-  MuteStderr& operator=(const MuteStderr&) = delete;
-
- private:
-  int saved_ = -1;
-};
-
-std::mutex inr_mutex;
 
 template <typename Word>
 bool to_float(const Word* p, std::size_t n, std::vector<float>& out) {
@@ -55,8 +20,7 @@ core::Volume load_inr(const std::string& path) {
   CGAL::Image_3 image;
   bool ok = false;
   {
-    const std::lock_guard<std::mutex> lock(inr_mutex);
-    const MuteStderr mute;
+    const MuteStderr mute;  // ImageIO reports its faults with fprintf(stderr)
     ok = image.read(path.c_str());
   }
   if (!ok || image.image() == nullptr)

@@ -11,7 +11,7 @@ target_link_libraries(usvs_core PUBLIC Eigen3::Eigen)
 usvs_stage(phantoms phantoms/phantoms.cpp phantoms/mesh_union.cpp phantoms/volumes.cpp)
 target_link_libraries(usvs_phantoms PUBLIC usvs_core PRIVATE CGAL::CGAL)
 
-usvs_stage(io io/mesh_io.cpp io/mesh_orient.cpp io/volume_io.cpp io/volume_payload.cpp io/volume_itk.cpp io/volume_inr.cpp)
+usvs_stage(io io/mesh_io.cpp io/mesh_validate.cpp io/mesh_orient.cpp io/volume_io.cpp io/volume_payload.cpp io/volume_itk.cpp io/volume_inr.cpp)
 target_link_libraries(usvs_io PUBLIC usvs_core PRIVATE assimp::assimp CGAL::CGAL CGAL::CGAL_ImageIO ZLIB::ZLIB ${ITK_LIBRARIES})
 # ITK's headers only where they are used; /usr/include, which ITK lists too, stays a system
 # directory (as -I it would break the C++ headers' #include_next).

@@ -5,7 +5,8 @@
 set -u
 usvs=${1:?usage: cli_bad_input.sh USVS_BINARY SCRATCH_DIR}
 dir=${2:?usage: cli_bad_input.sh USVS_BINARY SCRATCH_DIR}
-case $usvs in /*) ;; *) usvs=$PWD/$usvs ;; esac  # the cases run from inside $dir
+case $usvs in /*) ;; *) usvs=$PWD/$usvs ;; esac
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)  # the cases run from inside $dir
 rm -rf "$dir"
 mkdir -p "$dir"
 cd "$dir" || exit 1
@@ -147,6 +148,19 @@ bad register_bad_method register case_ok.json --method=bogus
 bad study_bad_method study --mesh oct.off --methods=bogus
 bad study_open_mesh study --mesh open.off
 bad study_negative_restarts study --mesh oct.off --restarts=-1
+
+# Malformed mesh and volume files kept as regression cases (docs/bad-inputs.md), each named by
+# its fault: meshes through `usvs features`, volumes through `usvs mesh`.
+data=$here/data/bad-inputs
+for f in "$data"/*; do
+  name=file_$(basename "$f" | tr '.' '_')
+  case $f in
+    *.ply|*.stl|*.obj|*.off) bad "$name" features --mesh "$f" "$good_pose" --json ;;
+    *) bad "$name" mesh --volume "$f" --iso 70 --out "$name.ply" ;;
+  esac
+done
+bad pose_dev_zero features --mesh oct.off --pose=/dev/zero
+bad pose_directory features --mesh oct.off --pose=.
 
 wait
 for name in "${good_cases[@]}"; do check_good "$name"; done

@@ -1,6 +1,7 @@
 #include "usvs/core/pose.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <vector>
@@ -95,6 +96,8 @@ std::vector<double> parse_numbers(const std::string& text, const std::string& wh
     }
     if (used != tok.size()) throw InputError("pose " + what + ": '" + tok + "' is not a number");
     if (!std::isfinite(x)) throw InputError("pose " + what + ": '" + tok + "' is not finite");
+    // Range: translations and angles beyond 1e6 (mm, degrees) are not poses of a probe.
+    if (std::abs(x) > 1e6) throw InputError("pose " + what + ": '" + tok + "' is out of range (|x| > 1e6)");
     out.push_back(x);
   }
   return out;
@@ -103,9 +106,17 @@ std::vector<double> parse_numbers(const std::string& text, const std::string& wh
 
 Pose parse_pose(const std::string& text) {
   std::string body = text, what = "'" + text + "'";
-  if (text.find_first_of("0123456789") == std::string::npos || std::ifstream(text).good()) {
+  std::error_code ec;
+  const bool exists = std::filesystem::exists(text, ec);
+  if (text.find_first_of("0123456789") == std::string::npos || exists) {
+    // A file: a regular one, and small (a pose is 16 numbers at most), so that /dev/zero or a
+    // FIFO is refused instead of read without end.
+    if (!exists) throw InputError("pose '" + text + "': neither six numbers nor a readable file");
+    if (!std::filesystem::is_regular_file(text, ec)) throw InputError("pose '" + text + "': not a regular file");
+    constexpr std::uintmax_t kMaxPoseFile = 64 * 1024;
+    if (std::filesystem::file_size(text, ec) > kMaxPoseFile) throw InputError("pose file '" + text + "': larger than 64 KiB");
     std::ifstream f(text);
-    if (!f) throw InputError("pose '" + text + "': neither six numbers nor a readable file");
+    if (!f) throw InputError("pose '" + text + "': cannot open the file");
     std::stringstream ss;
     ss << f.rdbuf();
     body = ss.str();

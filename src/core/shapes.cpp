@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <string>
 #include <unordered_map>
+
+#include "usvs/core/errors.hpp"
 
 namespace usvs::core {
 
@@ -108,7 +111,11 @@ void weld_vertices(TriMesh& mesh, double tol) {
     remap[i] = it->second;
   }
   for (auto& f : mesh.faces)
-    for (int& i : f) i = remap[i];
+    for (int& i : f) {
+      if (i < 0 || std::size_t(i) >= remap.size())
+        throw InputError("a face refers to vertex " + std::to_string(i) + " of " + std::to_string(remap.size()));
+      i = remap[i];
+    }
   mesh.vertices = std::move(kept);
 }
 

@@ -1,15 +1,15 @@
-// Mesh files through assimp.
+// Mesh files: read through CGAL's polygon-soup readers after a structure check (mesh_formats.hpp),
+// written through assimp (and OFF by hand).
 #include "usvs/io/mesh_io.hpp"
 
 #include <assimp/Exporter.hpp>
-#include <assimp/Importer.hpp>
-#include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
 
+#include "mesh_formats.hpp"
 #include "usvs/core/errors.hpp"
 #include "usvs/core/shapes.hpp"
 
@@ -25,6 +25,11 @@ MeshCheck check_mesh(const core::TriMesh& mesh) {
   };
   std::vector<HalfEdge> he;
   he.reserve(3 * mesh.faces.size());
+  const auto n = mesh.vertices.size();
+  for (const auto& t : mesh.faces)
+    for (int i : t)
+      if (i < 0 || std::size_t(i) >= n)
+        throw core::InputError("a face refers to vertex " + std::to_string(i) + " of " + std::to_string(n));
   for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
     const auto& t = mesh.faces[f];
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2] ||
@@ -48,38 +53,41 @@ MeshCheck check_mesh(const core::TriMesh& mesh) {
 }
 
 core::TriMesh load_mesh(const std::string& path) {
-  if (!std::filesystem::is_regular_file(path)) throw core::InputError("mesh '" + path + "': no such file");
-  if (std::filesystem::file_size(path) == 0) throw core::InputError("mesh '" + path + "': empty file");
-  Assimp::Importer importer;
-  // Keep positions only, so that vertices differing just in normals or UVs are joined too.
-  importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS |
-                                                          aiComponent_COLORS | aiComponent_TEXCOORDS |
-                                                          aiComponent_BONEWEIGHTS | aiComponent_ANIMATIONS |
-                                                          aiComponent_TEXTURES | aiComponent_LIGHTS | aiComponent_CAMERAS |
-                                                          aiComponent_MATERIALS);
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  const aiScene* scene = importer.ReadFile(path, aiProcess_RemoveComponent | aiProcess_Triangulate |
-                                                     aiProcess_JoinIdenticalVertices | aiProcess_SortByPType |
-                                                     aiProcess_PreTransformVertices);
-  if (!scene) throw core::InputError("mesh '" + path + "': cannot read: " + importer.GetErrorString());
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw core::InputError("mesh '" + path + "': no such file");
+  if (!std::filesystem::is_regular_file(path, ec)) throw core::InputError("mesh '" + path + "': not a regular file");
+  if (std::filesystem::file_size(path, ec) == 0) throw core::InputError("mesh '" + path + "': empty file");
+  const detail::MeshFormat format = detail::mesh_format_of(path);
+  // The structure first (counts, lengths, indices, numbers), then CGAL reads it in doubles.
+  detail::validate_mesh_file(path, format);
+  std::vector<Eigen::Vector3d> points;
+  std::vector<std::vector<std::size_t>> polygons;
+  detail::read_polygon_soup(path, format, points, polygons);
 
   core::TriMesh m;
-  for (unsigned i = 0; i < scene->mNumMeshes; ++i) {
-    const aiMesh* am = scene->mMeshes[i];
-    if (!(am->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
-    const int off = int(m.vertices.size());
-    for (unsigned v = 0; v < am->mNumVertices; ++v)
-      m.vertices.emplace_back(am->mVertices[v].x, am->mVertices[v].y, am->mVertices[v].z);
-    for (unsigned f = 0; f < am->mNumFaces; ++f) {
-      const aiFace& face = am->mFaces[f];
-      if (face.mNumIndices != 3) continue;
-      m.faces.push_back({off + int(face.mIndices[0]), off + int(face.mIndices[1]), off + int(face.mIndices[2])});
-    }
+  m.vertices = std::move(points);
+  for (const auto& poly : polygons) {
+    if (poly.size() < 3) throw core::InputError("mesh '" + path + "': a face with fewer than 3 vertices");
+    for (std::size_t i : poly)
+      if (i >= m.vertices.size())
+        throw core::InputError("mesh '" + path + "': a face refers to vertex " + std::to_string(i) + " of " + std::to_string(m.vertices.size()));
+    for (std::size_t k = 1; k + 1 < poly.size(); ++k)  // a fan: faces are taken as convex
+      m.faces.push_back({int(poly[0]), int(poly[k]), int(poly[k + 1])});
   }
   if (m.faces.empty()) throw core::InputError("mesh '" + path + "': no triangles in the file");
   for (const auto& v : m.vertices)
     if (!v.allFinite()) throw core::InputError("mesh '" + path + "': a vertex coordinate is not finite");
-  core::weld_vertices(m);  // identical positions across the scene's meshes and faces
+  core::weld_vertices(m);  // identical positions (STL repeats them; PLY and OFF may)
+  {  // vertices no face uses are dropped
+    std::vector<int> id(m.vertices.size(), -1);
+    std::vector<Eigen::Vector3d> used;
+    for (auto& f : m.faces)
+      for (int& i : f) {
+        if (id[std::size_t(i)] < 0) id[std::size_t(i)] = int(used.size()), used.push_back(m.vertices[std::size_t(i)]);
+        i = id[std::size_t(i)];
+      }
+    m.vertices = std::move(used);
+  }
 
   MeshCheck c = check_mesh(m);
   if (c.degenerate_faces)

@@ -1,10 +1,19 @@
-// Orientation of closed meshes with CGAL's polygon-mesh processing (the only CGAL unit of io).
+// Mesh reading (CGAL's polygon-soup readers) and the orientation of closed meshes (CGAL's
+// polygon-mesh processing): the CGAL unit of io (INRIMAGE's ImageIO aside).
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/IO/OBJ.h>
+#include <CGAL/IO/OFF.h>
+#include <CGAL/IO/PLY.h>
+#include <CGAL/IO/STL.h>
 #include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
 #include <CGAL/Polygon_mesh_processing/orientation.h>
 #include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
 #include <CGAL/Surface_mesh.h>
 
+#include <iostream>
+#include <sstream>
+
+#include "mesh_formats.hpp"
 #include "usvs/core/errors.hpp"
 #include "usvs/io/mesh_io.hpp"
 
@@ -13,6 +22,42 @@ namespace usvs::io {
 namespace PMP = CGAL::Polygon_mesh_processing;
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Mesh = CGAL::Surface_mesh<K::Point_3>;
+
+void detail::read_polygon_soup(const std::string& path, detail::MeshFormat format, std::vector<Eigen::Vector3d>& points,
+                               std::vector<std::vector<std::size_t>>& polygons) {
+  std::vector<K::Point_3> p;
+  polygons.clear();
+  bool ok = false;
+  // The readers print to std::cerr / std::cout on some faults even when not verbose.
+  std::ostringstream sink;
+  auto* cerr = std::cerr.rdbuf(sink.rdbuf());
+  auto* cout = std::cout.rdbuf(sink.rdbuf());
+  try {
+    const auto np = CGAL::parameters::verbose(false);
+    switch (format) {
+      case detail::MeshFormat::ply: ok = CGAL::IO::read_PLY(path, p, polygons, np); break;
+      case detail::MeshFormat::off: ok = CGAL::IO::read_OFF(path, p, polygons, np); break;
+      case detail::MeshFormat::obj: ok = CGAL::IO::read_OBJ(path, p, polygons, np); break;
+      case detail::MeshFormat::stl: {
+        std::vector<std::array<std::size_t, 3>> triangles;
+        ok = CGAL::IO::read_STL(path, p, triangles, np);
+        for (const auto& t : triangles) polygons.push_back({t[0], t[1], t[2]});
+        break;
+      }
+      case detail::MeshFormat::unknown: break;
+    }
+  } catch (const std::exception& e) {
+    std::cerr.rdbuf(cerr);
+    std::cout.rdbuf(cout);
+    throw core::InputError("mesh '" + path + "': cannot read: " + e.what());
+  }
+  std::cerr.rdbuf(cerr);
+  std::cout.rdbuf(cout);
+  if (!ok) throw core::InputError("mesh '" + path + "': cannot read (CGAL's reader refused the file)");
+  points.clear();
+  points.reserve(p.size());
+  for (const auto& q : p) points.emplace_back(q.x(), q.y(), q.z());
+}
 
 bool orient_outward(core::TriMesh& m) {
   std::vector<K::Point_3> points;

@@ -32,7 +32,7 @@ def seeds():
     out = []
     for ext in ["ply", "stl", "obj", "off"]:
         f = os.path.join(d, "egg." + ext)
-        subprocess.run([usvs, "phantom", "--out", f], capture_output=True)
+        subprocess.run([usvs, "phantom", "--kind", "egg", "--resolution", "4", "--out", f], capture_output=True)
         out.append(f)
     # ASCII twins of the binary PLY and STL.
     with open(os.path.join(d, "egg.off")) as f:
@@ -108,7 +108,7 @@ def main():
             if rc == 2 and len(lines) == 1 and "internal error" not in err:
                 c = "exit 2"
             elif rc == 0:
-                c = "exit 0 (accepted)"
+                c = "exit 0 (accepted) %s %s" % (ext, kind)
             elif rc == "hang":
                 c = "HANG"
             elif isinstance(rc, int) and rc < 0:

@@ -3,7 +3,7 @@
 set -euo pipefail
 pkgs=(build-essential cmake pkg-config ccache
       libeigen3-dev libcgal-dev libtbb-dev libpcl-dev libvtk9-dev zlib1g-dev libassimp-dev libopencv-dev
-      libgtest-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libboost-dev
+      libgtest-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libboost-dev libinsighttoolkit5-dev
       pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib)
 missing=()
 for p in "${pkgs[@]}"; do

@@ -40,3 +40,14 @@ if(TARGET usvs)
   add_test(NAME cli_mesh_workdir
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_mesh_workdir.sh $<TARGET_FILE:usvs> ${PROJECT_SOURCE_DIR}/tests/data/spine_crop_12.mha)
 endif()
+
+# Files for 3D Slicer, read back with ITK's transform reader and VTK's legacy reader.
+find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKTransform ITKIOTransformBase ITKIOTransformInsightLegacy)
+set(usvs_itk_transform_libs ${ITK_LIBRARIES})
+find_package(VTK 9.1 REQUIRED COMPONENTS IOLegacy CommonDataModel)
+usvs_test(test_slicer_files usvs_registration usvs_slicing usvs_features ${usvs_itk_transform_libs} VTK::IOLegacy VTK::CommonDataModel
+          nlohmann_json::nlohmann_json)
+target_include_directories(test_slicer_files PRIVATE ${ITK_INCLUDE_DIRS})
+if(TARGET usvs)
+  target_compile_definitions(test_slicer_files PRIVATE USVS_BINARY="$<TARGET_FILE:usvs>")
+endif()

@@ -1,17 +1,19 @@
 // usvs features: the sections, moments, features and interaction matrices at one pose.
 #include <Eigen/SVD>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 
 #include "common.hpp"
 #include "usvs/core/errors.hpp"
 #include "usvs/io/mesh_io.hpp"
+#include "usvs/registration/slicer_files.hpp"
 
 namespace usvs::app {
 
 namespace {
 struct FeaturesArgs {
-  std::string mesh, pose, probe = "multi";
+  std::string mesh, pose, probe = "multi", contours;
   FovArgs fov;
   bool json = false;
 };
@@ -45,14 +47,28 @@ void run(const FeaturesArgs& a) {
   const features::FeatureSet set = features::paper_features(kind);
   const Eigen::VectorXd s = features::feature_vector(view, set);
   const Eigen::MatrixXd L = features::interaction_full(view, set);
-  const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(L).singularValues();
+  // A section whose orientation alpha is undefined (mu20 = mu02 and mu11 = 0: a square, a
+  // disc) has no finite row for alpha: no singular values then, and the run did not succeed.
+  const bool finite = L.allFinite();
+  const Eigen::VectorXd sv = finite ? Eigen::VectorXd(Eigen::JacobiSVD<Eigen::MatrixXd>(L).singularValues())
+                                    : Eigen::VectorXd::Constant(L.cols(), std::nan(""));
+  if (!a.contours.empty()) {
+    std::vector<core::Section> secs;
+    for (const auto& p : view.planes) secs.push_back(p.section);
+    registration::write_vtk_sections(a.contours, secs, T);
+  }
 
   json j = {{"pose", pose_json(T)}, {"probe", a.probe}, {"planes", json::array()}};
   for (std::size_t i = 0; i < view.planes.size(); ++i) j["planes"].push_back(plane_json(features::plane_name(int(i)), view.planes[i]));
   j["s"] = vec_json(s);
   j["L_full"] = to_json(L);
   if (kind == features::ProbeKind::multi) j["L_simplified"] = to_json(features::interaction_simplified(view, set));
-  j["singular_values_full"] = vec_json(sv);
+  j["singular_values_full"] = vec_json(sv);  // null when L_full is not finite
+  if (!finite) {
+    j["warning"] = "L_full is not finite at this pose (an orientation alpha is undefined: mu20 = mu02 and mu11 = 0)";
+    std::fprintf(stderr, "features: warning: %s\n", j["warning"].get<std::string>().c_str());
+    exit_status = 1;
+  }
   j["fov"] = fov_json(fov);
   // A plane whose field of view lies inside the object sees no edge: its rows are zero.
   json blind = json::array();
@@ -86,6 +102,7 @@ void add_features(CLI::App& app) {
   sub->add_option("--pose", a->pose, "probe pose tx,ty,tz,rx,ry,rz (mm, theta*u deg), 16 numbers (4x4) or a file")->required();
   sub->add_option("--probe", a->probe, "multi (US0, US1, US2) or single (US0)")->capture_default_str();
   add_fov_options(sub, a->fov);
+  sub->add_option("--contours", a->contours, "write the sections as VTK polydata (.vtk, the mesh's frame; 3D Slicer opens it)");
   sub->add_flag("--json", a->json, "print one JSON document on stdout");
   sub->callback([a] { run(*a); });
 }

@@ -4,12 +4,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <map>
 
 #include "common.hpp"
 #include "report.hpp"
 #include "usvs/core/errors.hpp"
 #include "usvs/registration/case_file.hpp"
+#include "usvs/registration/slicer_files.hpp"
 
 namespace usvs::app {
 
@@ -61,9 +63,15 @@ registration::Settings settings_of(const RegisterArgs& a) {
 
 void progress(const std::string& s) { std::fprintf(stderr, "register: %s\n", s.c_str()); }
 
-// --out DIR: the servo's iterations and pictures (VVS).
+// --out DIR: the files for 3D Slicer (every method; docs/conventions.md), and the servo's
+// iterations and pictures (VVS).
 void write_outputs(const std::string& dir, const registration::CaseRun& run) {
   const registration::Result& r = run.result;
+  std::filesystem::create_directories(dir);
+  registration::write_itk_transform(dir + "/T_reg.tfm", r.preop_T_probe);
+  registration::write_vtk_mesh(dir + "/preop_mesh.vtk", run.preop->mesh());
+  registration::write_vtk_sections(dir + "/intraop_contours.vtk", r.intraop.sections, r.preop_T_probe);
+  registration::write_vtk_sections(dir + "/virtual_sections.vtk", r.preop_sections, r.preop_T_probe);
   if (r.method != registration::Method::vvs) return;
   const features::ProbeKind kind = r.preop_sections.size() == 1 ? features::ProbeKind::single : features::ProbeKind::multi;
   features::View start, end, desired;
@@ -263,7 +271,9 @@ void add_register(CLI::App& app) {
                   "for an intraoperative mesh, 1e-4 for a body of revolution)");
   sub->add_option("--residual-tolerance", a->residual_tolerance,
                   "|s - s*| accepted as a match once it stops decreasing (default 0.05 for images, 1e-5 for a mesh)");
-  sub->add_option("--out", a->out, "folder for iterations.csv, plane pictures and convergence.png (vvs)");
+  sub->add_option("--out", a->out,
+                  "folder for T_reg.tfm (ITK transform), preop_mesh.vtk, intraop_contours.vtk and virtual_sections.vtk "
+                  "(3D Slicer models, preoperative frame) and, for vvs, iterations.csv, plane pictures and convergence.png");
   sub->add_flag("--json", a->json, "print one JSON document on stdout");
   sub->callback([a] { run(*a); });
 }

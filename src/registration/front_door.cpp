@@ -132,6 +132,10 @@ std::vector<core::Section> sections_at(const Intraop& q, const core::Pose& P, sl
 
 Acquired acquire(const Intraop& q) {
   const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < 3; ++i)
+    if (q.fov[i] && !q.fov[i]->none())
+      throw core::InputError(std::string("intraop: a field of view (") + features::plane_name(i) +
+                             ") is not supported by the registration yet");
   Acquired a;
   if (!q.sections.empty()) {
     if (q.sections.size() != 3 && q.sections.size() != 1) throw core::InputError("intraop: give 3 sections (US0, US1, US2) or 1 (US0)");

@@ -21,6 +21,7 @@
 #include "usvs/core/mesh.hpp"
 #include "usvs/core/pose.hpp"
 #include "usvs/core/volume.hpp"
+#include "usvs/features/field_of_view.hpp"
 #include "usvs/imaging/probe_images.hpp"
 #include "usvs/registration/fit.hpp"
 #include "usvs/registration/icp.hpp"
@@ -101,6 +102,10 @@ struct Intraop {
   imaging::SegmentOptions segment;   ///< images and volume
   /// Volume: the value beyond it; NaN: its darkest (brightest with segment.below).
   double background = std::numeric_limits<double>::quiet_NaN();
+  /// Per plane (US0, US1, US2), the region the probe images (features/field_of_view.hpp);
+  /// empty or none: the whole plane. Not applied by the registration yet: a bounded one is
+  /// refused (InputError) rather than ignored.
+  std::array<std::optional<features::FieldOfView>, 3> fov;
 };
 
 /// The intraoperative sections with what their segmentation dropped (per plane).

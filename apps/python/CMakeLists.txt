@@ -8,7 +8,7 @@ endif()
 find_package(Python3 3.9 REQUIRED COMPONENTS Interpreter Development.Module NumPy)
 find_package(pybind11 2.10 CONFIG REQUIRED)
 
-pybind11_add_module(usvs_python MODULE NO_EXTRAS module.cpp core.cpp)  # NO_EXTRAS: no LTO
+pybind11_add_module(usvs_python MODULE NO_EXTRAS module.cpp core.cpp registration.cpp)  # NO_EXTRAS: no LTO
 set_target_properties(usvs_python PROPERTIES OUTPUT_NAME usvs LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
 target_compile_definitions(usvs_python PRIVATE USVS_VERSION="${PROJECT_VERSION}")
 target_link_libraries(usvs_python PRIVATE usvs_io usvs_features usvs_servo usvs_registration)

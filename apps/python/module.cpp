@@ -21,4 +21,5 @@ PYBIND11_MODULE(usvs, m) {
     }
   });
   usvs::python::bind_core(m);
+  usvs::python::bind_registration(m);
 }

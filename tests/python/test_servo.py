@@ -65,10 +65,10 @@ def test_the_roll_of_a_body_of_revolution_is_unobservable():
     r = usvs.servo(egg, start, goal, features="extended")
     assert r.status != "converged" and r.unobservable != ""
     assert r.singular_values[5] < 1e-2 * r.singular_values[0]
-    # Given the axis, the roll is left alone and named; the five other motions converge (turned
+    # Given the axis, the roll is left alone and named; the five other motions match (turned
     # about its axis, the faceted ellipsoid's sections change a little: a looser invariant check).
     q = usvs.servo(egg, start, goal, symmetry=(centre, direction), features="extended", invariant_tolerance=1e-4)
-    assert q.status in ("converged", "unobservable"), q.status
+    assert q.status == "unobservable", q.status  # matched, up to the roll
     assert "rotation about the object's axis" in q.unobservable
     e, roll = usvs.pose_error_modulo_roll(q.pose, goal, (centre, direction))
     assert e.t_mm < 1e-2 and e.r_deg < 1e-2

@@ -215,3 +215,25 @@ TEST(Servo, RejectsADesiredViewThatMisses) {
                                   servo::ServoOptions{}),
                std::invalid_argument);
 }
+
+// With every plane clipped by a field of view (the virtual probe and the goal see through the
+// same one), the loop still reaches the goal: a rectangle and a fan that cut all three sections.
+TEST(Servo, ConvergesWithFieldOfView) {
+  slicing::PlaneSlicer slicer(core::blob(15, 0.3, 24));
+  const core::Pose goal = core::Pose::Identity();
+  const core::Pose start = core::pose_from_vector((core::Vector6d() << 2, 1.5, -1.5, 8, -6, 10).finished());
+  for (const char* spec : {"rect:-10,10,-30,6", "fan:0,-30,25,22,42"}) {
+    servo::ServoOptions opt;
+    opt.features = servo::FeatureChoice::extended;
+    opt.restarts = 8;
+    opt.fov.fill(features::parse_fov(spec));
+    const servo::Desired d = servo::desired_from_pose(slicer, opt.probe, goal, opt.fov);
+    ASSERT_LT(d.view.missing, 0);
+    for (const auto& p : d.view.planes) ASSERT_TRUE(p.region.clipped && !p.whole_image()) << spec;
+    const servo::ServoResult r = servo::servo(slicer, start, d, opt);
+    EXPECT_EQ(r.status, servo::Status::converged) << spec;
+    const core::PoseError e = core::pose_error(r.pose, goal);
+    EXPECT_LT(e.t_mm, 1e-4) << spec;
+    EXPECT_LT(e.r_deg, 1e-4) << spec;
+  }
+}

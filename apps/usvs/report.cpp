@@ -18,11 +18,23 @@ void save_png(const std::string& path, const cv::Mat& img) {
 
 namespace {
 
+cv::Point to_pixel(const Eigen::Vector2d& p, const Eigen::Vector2d& lo, double scale) {
+  // Image rows grow downwards, as the probe's y (depth) does.
+  return {int(std::lround((p.x() - lo.x()) * scale)), int(std::lround((p.y() - lo.y()) * scale))};
+}
+
 std::vector<cv::Point> to_pixels(const core::Loop& l, const Eigen::Vector2d& lo, double scale) {
   std::vector<cv::Point> px;
-  // Image rows grow downwards, as the probe's y (depth) does.
-  for (const auto& p : l.points) px.emplace_back(int(std::lround((p.x() - lo.x()) * scale)), int(std::lround((p.y() - lo.y()) * scale)));
+  for (const auto& p : l.points) px.push_back(to_pixel(p, lo, scale));
   return px;
+}
+
+// The field of view's border, its arcs as 64 chords.
+std::vector<Eigen::Vector2d> fov_outline(const features::FieldOfView& w) {
+  std::vector<Eigen::Vector2d> out;
+  for (const auto& piece : features::border_of(w))
+    for (int k = 0, n = piece.arc ? 64 : 1; k < n; ++k) out.push_back(piece.at(double(k) / n));
+  return out;
 }
 }  // namespace
 
@@ -30,8 +42,15 @@ void write_plane_images(const std::string& dir, const std::string& tag, const fe
                         const features::View& desired) {
   for (std::size_t i = 0; i < desired.planes.size(); ++i) {
     Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
+    // The region seen: the field of view when there is one, else the sections.
+    const features::FieldOfView& fov = desired.planes[i].fov;
+    const std::vector<Eigen::Vector2d> outline = fov_outline(fov);
+    for (const auto& p : outline) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
     for (const auto* v : {&current, &desired})
-      if (i < v->planes.size())
+      if (fov.none() && i < v->planes.size())
         for (const auto& l : v->planes[i].section.loops)
           for (const auto& p : l.points) {
             lo = lo.cwiseMin(p);
@@ -42,8 +61,18 @@ void write_plane_images(const std::string& dir, const std::string& tag, const fe
     if (hi.x() >= lo.x()) {
       const double span = std::max((hi - lo).maxCoeff(), 1e-9), scale = (W - 2 * margin) / span;
       lo -= Eigen::Vector2d::Constant(margin / scale);
+      if (!outline.empty()) {  // the field of view, grey; the image border inside the object is not an edge
+        std::vector<std::vector<cv::Point>> poly(1);
+        for (const auto& p : outline) poly[0].push_back(to_pixel(p, lo, scale));
+        cv::polylines(img, poly, true, cv::Scalar(110, 110, 110), 1, cv::LINE_AA);
+      }
       auto draw = [&](const features::View& v, const cv::Scalar& colour) {
         if (i >= v.planes.size()) return;
+        if (v.planes[i].region.clipped) {  // the object's edges inside the field of view
+          for (const auto& c : v.planes[i].region.contour)
+            cv::line(img, to_pixel(c.a, lo, scale), to_pixel(c.b, lo, scale), colour, 2, cv::LINE_AA);
+          return;
+        }
         for (const auto& l : v.planes[i].section.loops) {
           std::vector<std::vector<cv::Point>> poly{to_pixels(l, lo, scale)};
           cv::polylines(img, poly, true, colour, 2, cv::LINE_AA);
@@ -56,7 +85,7 @@ void write_plane_images(const std::string& dir, const std::string& tag, const fe
       cv::putText(img, "10 mm", {margin, W - 18}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(255, 255, 255));
     }
     const std::string name = features::plane_name(int(i));
-    cv::putText(img, name + " " + tag + "  green: current  red: desired", {8, 18}, cv::FONT_HERSHEY_SIMPLEX, 0.5,
+    cv::putText(img, name + " " + tag + "  green: current  red: desired" + (desired.planes[i].fov.none() ? "" : "  grey: field of view"), {8, 18}, cv::FONT_HERSHEY_SIMPLEX, 0.5,
                 cv::Scalar(230, 230, 230));
     save_png(dir + "/plane_" + name + "_" + tag + ".png", img);
   }

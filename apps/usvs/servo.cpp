@@ -18,6 +18,7 @@ struct ServoArgs {
   double gain = 1.0, tolerance = 1e-9;
   int max_iter = 500;
   RestartArgs restart;
+  FovArgs fov;
   bool json = false;
 };
 
@@ -41,18 +42,19 @@ void run(const ServoArgs& a) {
   opt.tolerance = a.tolerance;
   opt.max_iterations = a.max_iter;
   const core::Pose T0 = core::parse_pose(a.start), TG = core::parse_pose(a.goal);
+  opt.fov = parse_fov_args(a.fov);
 
   const core::TriMesh mesh = io::load_mesh(a.mesh);
   const auto t_prepare = std::chrono::steady_clock::now();
   slicing::PlaneSlicer slicer(mesh);
   const double prepare_ms = ms_since(t_prepare);
-  const servo::Desired desired = servo::desired_from_pose(slicer, opt.probe, TG);
+  const servo::Desired desired = servo::desired_from_pose(slicer, opt.probe, TG, opt.fov);
   if (desired.view.missing >= 0)
-    throw core::InputError(std::string("plane ") + features::plane_name(desired.view.missing) + " does not cut the object at the goal pose");
+    throw core::InputError(std::string("plane ") + features::plane_name(desired.view.missing) + " does not see the object at the goal pose");
   features::View start;
-  features::observe(slicer, opt.probe, T0, start, false);
+  features::observe(slicer, opt.probe, T0, start, false, opt.fov);
   if (start.missing >= 0)
-    throw core::InputError(std::string("plane ") + features::plane_name(start.missing) + " does not cut the object at the start pose");
+    throw core::InputError(std::string("plane ") + features::plane_name(start.missing) + " does not see the object at the start pose");
 
   std::fprintf(stderr, "servo: %zu faces, probe %s, %s matrix, %s features\n", slicer.num_faces(), a.probe.c_str(),
                a.matrix.c_str(), feats.c_str());
@@ -70,7 +72,7 @@ void run(const ServoArgs& a) {
 
   if (!a.out.empty()) {
     features::View end;
-    features::observe(slicer, opt.probe, r.pose, end, false);
+    features::observe(slicer, opt.probe, r.pose, end, false, opt.fov);
     write_servo_report(a.out, r, start, end, desired.view, &TG);
   }
 
@@ -90,7 +92,8 @@ void run(const ServoArgs& a) {
             {"peak_rss_mb", peak_rss_mb()},
             {"singular_values_full", vec_json(r.singular_values)},
             {"condition_number", r.condition_number},
-            {"invariants", inv}};
+            {"invariants", inv},
+            {"fov", fov_json(opt.fov)}};
   if (!r.unobservable.empty()) j["warning"] = "unobservable motion: " + r.unobservable;
   if (a.json) {
     print_json(j);
@@ -115,6 +118,7 @@ void add_servo(CLI::App& app) {
                   "paper: the six of eq. 5 (single: of reference [8]); extended (default with the full matrix): first also "
                   "yg1, xg2, yg2 and sqrt(area) of each plane (least squares), then the paper's six");
   add_restart_options(sub, a->restart);
+  add_fov_options(sub, a->fov);
   sub->add_option("--gain", a->gain, "lambda of eq. 1")->capture_default_str();
   sub->add_option("--max-iter", a->max_iter, "iteration limit")->capture_default_str();
   sub->add_option("--tolerance", a->tolerance, "stop when |s - s*| is below")->capture_default_str();

@@ -28,6 +28,8 @@ struct StudyArgs {
   double t_max = 25, r_max = 90, success_t = 1.0, success_r = 1.0;
   std::optional<double> invariant_tolerance;  // default: by the kind of data (exact sections)
   RestartArgs restart;  // vvs-full's; the search ranges are t_max and r_max
+  FovArgs fov;
+  features::ProbeFov probe_fov;  // parsed from fov
   unsigned seed = 1;
   bool json = false;
 };
@@ -65,8 +67,8 @@ std::vector<Trial> draw_trials(slicing::PlaneSlicer& slicer, const core::TriMesh
     d << dt, dr;
     core::Pose S = T * core::exp_se3(d);
     features::View v1, v2;
-    features::observe(slicer, features::ProbeKind::multi, T, v1, false);
-    features::observe(slicer, features::ProbeKind::multi, S, v2, false);
+    features::observe(slicer, features::ProbeKind::multi, T, v1, false, a.probe_fov);
+    features::observe(slicer, features::ProbeKind::multi, S, v2, false, a.probe_fov);
     if (v1.missing >= 0 || v2.missing >= 0) continue;
     const auto e = core::pose_error(S, T);
     out.push_back({T, S, e.t_mm, e.r_deg});
@@ -86,8 +88,10 @@ Outcome run_one(const std::string& method, registration::Registration& reg, cons
     s.servo.search_deg = a.r_max;
   }
   s.invariant_tolerance = a.invariant_tolerance;
+  s.servo.fov = a.probe_fov;
   registration::Acquired in;
   in.exact = true;
+  in.fov = a.probe_fov;
   in.sections.resize(3);
   for (int i = 0; i < 3; ++i) reg.slicer().slice(t.truth * features::probe_T_plane(i), in.sections[i]);
   Outcome o;
@@ -189,7 +193,7 @@ void run(const StudyArgs& a) {
   std::fprintf(stderr, "\n");
 
   json j = {{"n", a.n}, {"t_max", a.t_max}, {"r_max", a.r_max}, {"success_t", a.success_t}, {"success_r", a.success_r},
-            {"mesh", a.mesh}, {"seed", a.seed}, {"methods", json::object()}};
+            {"mesh", a.mesh}, {"seed", a.seed}, {"fov", fov_json(a.probe_fov)}, {"methods", json::object()}};
   for (std::size_t mi = 0; mi < methods.size(); ++mi) {
     std::vector<double> ts, rs, ms;
     int ok = 0, failed = 0;
@@ -266,9 +270,13 @@ void add_study(CLI::App& app) {
   sub->add_option("--seed", a->seed, "random seed")->capture_default_str();
   add_restart_options(sub, a->restart, false);  // vvs-full's
   sub->add_option("--invariant-tolerance", a->invariant_tolerance, "vvs: largest deviation of the unused invariants at a match (default 1e-6, 1e-4 for a body of revolution)");
+  add_fov_options(sub, a->fov);
   sub->add_option("--out", a->out, "folder for study.csv and success.png");
   sub->add_flag("--json", a->json, "print one JSON document on stdout");
-  sub->callback([a] { run(*a); });
+  sub->callback([a] {
+    a->probe_fov = parse_fov_args(a->fov);
+    run(*a);
+  });
 }
 
 }  // namespace usvs::app

@@ -373,6 +373,41 @@ ClippedSection clip(const core::Section& s, const FieldOfView& w) {
   return r;
 }
 
+core::Section region_loops(const ClippedSection& r, int arc_chords) {
+  std::vector<std::vector<Eigen::Vector2d>> pieces;
+  for (const auto& c : r.contour) pieces.push_back({c.a, c.b});
+  for (const auto& b : r.border) {
+    std::vector<Eigen::Vector2d> p;
+    const int n = b.arc ? std::max(1, int(std::ceil(arc_chords * std::abs(b.t1 - b.t0) / M_PI))) : 1;
+    for (int k = 0; k < n; ++k) p.push_back(b.at(double(k) / n));
+    p.push_back(b.b);
+    pieces.push_back(std::move(p));
+  }
+  core::Section out;
+  std::vector<char> used(pieces.size(), 0);
+  for (std::size_t s0 = 0; s0 < pieces.size(); ++s0) {
+    if (used[s0]) continue;
+    core::Loop loop;
+    for (std::size_t cur = s0;;) {
+      used[cur] = 1;
+      loop.points.insert(loop.points.end(), pieces[cur].begin(), pieces[cur].end() - 1);
+      const Eigen::Vector2d end = pieces[cur].back();
+      if ((end - loop.points.front()).norm() < 1e-6) break;  // closed
+      double best = 1e-6;
+      std::size_t next = pieces.size();
+      for (std::size_t k = 0; k < pieces.size(); ++k)
+        if (!used[k] && (pieces[k].front() - end).norm() < best) {
+          best = (pieces[k].front() - end).norm();
+          next = k;
+        }
+      if (next == pieces.size()) break;  // no continuation: closed as it is
+      cur = next;
+    }
+    if (loop.points.size() >= 3) out.loops.push_back(std::move(loop));
+  }
+  return out;
+}
+
 moments::Moments moments_of(const ClippedSection& r) {
   if (r.empty()) return {};
   Eigen::Vector2d c = Eigen::Vector2d::Zero();

@@ -1,5 +1,6 @@
 #include "usvs/features/probe.hpp"
 
+#include <cmath>
 #include <stdexcept>
 
 namespace usvs::features {
@@ -69,6 +70,30 @@ void observe_sections(ProbeKind kind, std::vector<core::Section> sections, View&
     finish(view.planes[i], true, kind, fov[i]);
   }
   find_missing(view);
+}
+
+std::vector<Eigen::Vector3d> edge_points_in_probe(const View& view, double spacing_mm) {
+  std::vector<Eigen::Vector3d> out;
+  for (std::size_t i = 0; i < view.planes.size(); ++i) {
+    const PlaneView& p = view.planes[i];
+    const core::Pose P_T_i = probe_T_plane(int(i));
+    double carry = 0;  // arc length since the last point
+    auto walk = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+      const double len = (b - a).norm();
+      for (double t = spacing_mm - carry; t < len; t += spacing_mm) {
+        const Eigen::Vector2d q = a + (b - a) * (t / len);
+        out.push_back(P_T_i * Eigen::Vector3d(q.x(), q.y(), 0));
+      }
+      carry = std::fmod(carry + len, spacing_mm);
+    };
+    if (p.region.clipped) {
+      for (const ContourPiece& c : p.region.contour) walk(c.a, c.b);
+      continue;
+    }
+    for (const auto& l : p.section.loops)
+      for (std::size_t k = 0; k < l.points.size(); ++k) walk(l.points[k], l.points[(k + 1) % l.points.size()]);
+  }
+  return out;
 }
 
 FeatureSet paper_features(ProbeKind kind) {

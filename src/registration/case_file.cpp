@@ -184,6 +184,21 @@ struct Reader {
     } else {
       fail("'intraop' needs 'mesh', 'volume' or 'images'");
     }
+    // "fov": {"US0": SPEC, "US1": SPEC, "US2": SPEC} (top level or in intraop; a missing plane: none).
+    const json* f = j.contains("fov") ? &j.at("fov") : q.contains("fov") ? &q.at("fov") : nullptr;
+    if (f) {
+      if (!f->is_object()) fail("'fov' must be an object {\"US0\": SPEC, \"US1\": SPEC, \"US2\": SPEC}");
+      for (const auto& [key, value] : f->items()) {
+        const int i = key == "US0" ? 0 : key == "US1" ? 1 : key == "US2" ? 2 : -1;
+        if (i < 0) fail("'fov' planes are US0, US1 and US2, not '" + key + "'");
+        if (!value.is_string()) fail("'fov." + key + "' must be a spec string (none, rect:... or fan:...)");
+        try {
+          x.fov[i] = features::parse_fov(value.get<std::string>(), "fov." + key);
+        } catch (const core::InputError& e) {
+          fail(e.what());
+        }
+      }
+    }
   }
 };
 

@@ -111,6 +111,39 @@ double background_of(const Intraop& q) {
   return q.segment.below ? *hi : *lo;
 }
 
+// The image seen through a field of view: every pixel outside W takes the value at W's point
+// nearest in the fan's polar coordinates (clamped coordinates for a rectangle), a continuous
+// extension, so that the segmented object crosses the border instead of closing along it; the
+// clipping then cuts it exactly at the border, which is not an object edge (docs/field-of-view.md).
+imaging::PlaneImage inside_fov(const imaging::PlaneImage& img, const features::FieldOfView& w) {
+  if (w.none()) return img;
+  imaging::PlaneImage out = img;
+  auto sample = [&](const Eigen::Vector2d& x) {  // bilinear at plane coordinates x
+    const double u = std::clamp(x.x() / img.spacing.x() + img.origin.x(), 0.0, double(img.width - 1));
+    const double v = std::clamp(x.y() / img.spacing.y() + img.origin.y(), 0.0, double(img.height - 1));
+    const int u0 = std::min(int(u), img.width - 2 < 0 ? 0 : img.width - 2), v0 = std::min(int(v), img.height - 2 < 0 ? 0 : img.height - 2);
+    const int u1 = std::min(u0 + 1, img.width - 1), v1 = std::min(v0 + 1, img.height - 1);
+    const double fu = u - u0, fv = v - v0;
+    return (1 - fu) * (1 - fv) * img.at(u0, v0) + fu * (1 - fv) * img.at(u1, v0) + (1 - fu) * fv * img.at(u0, v1) + fu * fv * img.at(u1, v1);
+  };
+  for (int v = 0; v < img.height; ++v)
+    for (int u = 0; u < img.width; ++u) {
+      const Eigen::Vector2d x(img.spacing.x() * (u - img.origin.x()), img.spacing.y() * (v - img.origin.y()));
+      if (w.contains(x)) continue;
+      Eigen::Vector2d n;
+      if (w.shape == features::FieldOfView::Shape::rect) {
+        n = Eigen::Vector2d(std::clamp(x.x(), w.xmin, w.xmax), std::clamp(x.y(), w.ymin, w.ymax));
+      } else {
+        const Eigen::Vector2d a(w.apex_x, w.apex_y), q = x - a;
+        const double th = std::clamp(std::atan2(q.x(), q.y()), -w.half_angle, w.half_angle);
+        const double r = std::clamp(q.norm(), w.r_min, w.r_max);
+        n = a + r * Eigen::Vector2d(std::sin(th), std::cos(th));
+      }
+      out.pixels[std::size_t(v) * img.width + u] = float(sample(n));
+    }
+  return out;
+}
+
 std::vector<core::Section> sections_at(const Intraop& q, const core::Pose& P, slicing::PlaneSlicer* mesh, double background,
                                        std::array<imaging::Dropped, 3>* dropped) {
   std::vector<core::Section> out(3);
@@ -122,7 +155,14 @@ std::vector<core::Section> sections_at(const Intraop& q, const core::Pose& P, sl
       imaging::SliceGeometry g = q.geometry;
       g.limit_along_x = i == 1;  // US1's x and US2's y are the probe's elevation z
       if (i == 0) g.elevation_limit_mm = 0;
-      out[i] = imaging::segment(imaging::slice_volume(*q.volume, O_T_i, g, background), q.segment, nullptr,
+      const features::FieldOfView& w = q.fov[i];
+      if (!w.none()) {  // the image covers the field of view
+        double h = 0;
+        for (const auto& piece : features::border_of(w))
+          for (int k = 0; k <= 16; ++k) h = std::max(h, piece.at(k / 16.0).cwiseAbs().maxCoeff());
+        g.half_width_mm = std::max(g.half_width_mm, h + 2 * g.pixel_mm);
+      }
+      out[i] = imaging::segment(inside_fov(imaging::slice_volume(*q.volume, O_T_i, g, background), w), q.segment, nullptr,
                                 dropped ? &(*dropped)[i] : nullptr);
     }
   }
@@ -140,7 +180,7 @@ Acquired acquire(const Intraop& q) {
   } else if (!q.images.empty()) {
     if (q.images.size() != 3) throw core::InputError("intraop: give three images (US0, US1, US2)");
     for (int i = 0; i < 3; ++i) {
-      a.sections.push_back(imaging::segment(q.images[i], q.segment, nullptr, &a.dropped[i]));
+      a.sections.push_back(imaging::segment(inside_fov(q.images[i], q.fov[i]), q.segment, nullptr, &a.dropped[i]));
       a.pixel_mm = std::max(a.pixel_mm, q.images[i].spacing.maxCoeff());
     }
   } else if (q.volume) {
@@ -155,8 +195,9 @@ Acquired acquire(const Intraop& q) {
   } else {
     throw core::InputError("intraop: give sections, images, a volume or a mesh");
   }
+  a.fov = q.fov;
   for (std::size_t i = 0; i < a.sections.size(); ++i)
-    if (a.sections[i].empty())
+    if (a.sections[i].empty() || (!a.fov[i].none() && !(features::moments_of(features::clip(a.sections[i], a.fov[i])).area() > 0)))
       throw core::InputError(std::string("the intraoperative ") + features::plane_name(int(i)) + " image shows no object");
   a.ms = ms_since(t0);
   return a;
@@ -243,17 +284,18 @@ Result Registration::run(const Acquired& intraop, const core::Pose& init, const 
   std::vector<core::Section> seen(intraop.sections.begin(), intraop.sections.begin() + planes);
   {
     features::View v0;
-    features::observe(d.slicer, probe, init, v0, false);
+    features::observe(d.slicer, probe, init, v0, false, intraop.fov);
     r.start_missed = v0.missing;
     for (auto& p : v0.planes) r.start_sections.push_back(std::move(p.section));
   }
   if (settings.method == Method::vvs) {
     servo::ServoOptions opt = settings.servo;
+    opt.fov = intraop.fov;  // the virtual probe sees through the same field of view
     if (settings.detect_symmetry) opt.symmetry = d.axis;
     const Tolerances tol = default_tolerances(intraop.exact, opt.symmetry.has_value());
     opt.invariant_tolerance = settings.invariant_tolerance.value_or(tol.invariant);
     opt.residual_tolerance = settings.residual_tolerance.value_or(tol.residual);
-    const servo::Desired desired = desired_from_sections(probe, seen);
+    const servo::Desired desired = desired_from_sections(probe, seen, intraop.fov);
     const auto t0 = std::chrono::steady_clock::now();
     servo::ServoResult s = servo::servo(d.slicer, init, desired, opt);
     r.timings.register_ms = ms_since(t0);
@@ -288,7 +330,10 @@ Result Registration::run(const Acquired& intraop, const core::Pose& init, const 
     IcpOptions o = settings.icp;
     o.point_to_plane = settings.method == Method::icp_plane;
     if (!(o.max_correspondence_mm > 0)) o.max_correspondence_mm = (d.mesh->bbox_max() - d.mesh->bbox_min()).norm();
-    const auto points = contour_points_in_probe(seen, settings.icp_contour_spacing_mm);
+    // Only the object's edges inside the field of view, never the image border.
+    features::View vi;
+    features::observe_sections(probe, seen, vi, intraop.fov);
+    const auto points = features::edge_points_in_probe(vi, settings.icp_contour_spacing_mm);
     const IcpResult ir = d.icp->register_points(points, init, o);
     r.timings.prepare_ms = d.icp->prepare_ms();
     r.timings.register_ms = ir.time_ms;
@@ -309,7 +354,16 @@ Result Registration::run(const Acquired& intraop, const core::Pose& init, const 
   const auto t1 = std::chrono::steady_clock::now();
   r.preop_sections.resize(planes);
   for (int i = 0; i < planes; ++i) d.slicer.slice(r.preop_T_probe * features::probe_T_plane(i), r.preop_sections[i]);
-  r.fit = fit_sections(seen, r.preop_sections, intraop.exact ? 0.0 : intraop.pixel_mm, settings.fit);
+  {
+    // With a field of view both sides are compared inside it only.
+    std::vector<core::Section> a = seen, b = r.preop_sections;
+    for (int i = 0; i < planes; ++i)
+      if (!intraop.fov[i].none()) {
+        a[i] = features::region_loops(features::clip(a[i], intraop.fov[i]));
+        b[i] = features::region_loops(features::clip(b[i], intraop.fov[i]));
+      }
+    r.fit = fit_sections(a, b, intraop.exact ? 0.0 : intraop.pixel_mm, settings.fit);
+  }
   r.timings.fit_ms = ms_since(t1);
   if ((r.status == Status::converged || r.status == Status::unobservable) && !r.fit.within) r.status = Status::poor_fit;
   return r;

@@ -6,9 +6,10 @@
 
 namespace usvs::registration {
 
-servo::Desired desired_from_sections(features::ProbeKind kind, std::vector<core::Section> sections) {
+servo::Desired desired_from_sections(features::ProbeKind kind, std::vector<core::Section> sections,
+                                     const features::ProbeFov& fov) {
   servo::Desired d;
-  features::observe_sections(kind, std::move(sections), d.view);
+  features::observe_sections(kind, std::move(sections), d.view, fov);
   return d;
 }
 

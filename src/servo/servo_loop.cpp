@@ -27,9 +27,10 @@ const char* to_string(Status s) {
   return "?";
 }
 
-Desired desired_from_pose(slicing::PlaneSlicer& slicer, features::ProbeKind kind, const core::Pose& goal) {
+Desired desired_from_pose(slicing::PlaneSlicer& slicer, features::ProbeKind kind, const core::Pose& goal,
+                          const features::ProbeFov& fov) {
   Desired d;
-  features::observe(slicer, kind, goal, d.view);
+  features::observe(slicer, kind, goal, d.view, true, fov);
   return d;
 }
 
@@ -106,16 +107,16 @@ Status run_phase(slicing::PlaneSlicer& slicer, core::Pose& T, const Desired& des
   core::Vector6d step = core::Vector6d::Zero();
   double best = std::numeric_limits<double>::infinity();
   for (int k = 0, best_k = 0;; ++k, ++r.iterations) {
-    if (k > 0 || !v_at_T) features::observe(slicer, opt.probe, T, v);
+    if (k > 0 || !v_at_T) features::observe(slicer, opt.probe, T, v, true, opt.fov);
     // A step that loses a section is halved from the previous pose (at most 10 times).
     for (int h = 0; v.missing >= 0 && k > 0 && h < 10; ++h) {
       step *= 0.5;
       T = T_prev * core::exp_se3(step);
-      features::observe(slicer, opt.probe, T, v);
+      features::observe(slicer, opt.probe, T, v, true, opt.fov);
     }
     if (v.missing >= 0) {
       T = T_prev;
-      if (k > 0) features::observe(slicer, opt.probe, T, v);
+      if (k > 0) features::observe(slicer, opt.probe, T, v, true, opt.fov);
       return Status::lost_section;
     }
     const Eigen::VectorXd e = features::feature_error(set, features::feature_vector(v, set), s_star);
@@ -183,12 +184,18 @@ ServoResult attempt(slicing::PlaneSlicer& slicer, const core::Pose& T0, const De
     const double smin = r.singular_values(last), smax = r.singular_values(0);
     r.condition_number = smin > 0 ? smax / smin : std::numeric_limits<double>::infinity();
     if (opt.symmetry) r.unobservable = "rotation about the object's axis of revolution";
+
     if (!(smin > opt.observability * smax)) {
       r.unobservable = describe_motion(N * svd.matrixV().col(last));
       // Converged, or stalled on the motion the features do not see, with all invariants matching.
       const bool match = r.invariants.front().deviation <= opt.invariant_tolerance;
       if (r.status == Status::converged || (r.status == Status::stagnated && match)) r.status = Status::unobservable;
     }
+    // A plane whose field of view lies inside the object sees no edge: its rows are zero
+    // (docs/field-of-view.md); said whether or not the other planes make up for it.
+    if (v.whole_image >= 0)
+      r.unobservable += std::string(r.unobservable.empty() ? "" : "; ") + "plane " + features::plane_name(v.whole_image) +
+                        " sees no object edge (the object covers its field of view)";
   }
   return r;
 }
@@ -236,7 +243,7 @@ std::vector<core::Pose> restart_poses(slicing::PlaneSlicer& slicer, const core::
     core::Pose T = T0;
     T.translation() += T0.linear() * (unit() * opt.search_mm * m(rng));
     T.linear() = T0.linear() * Eigen::AngleAxisd(opt.search_deg * M_PI / 180 * m(rng), unit()).toRotationMatrix();
-    features::observe(slicer, opt.probe, T, v, false);
+    features::observe(slicer, opt.probe, T, v, false, opt.fov);
     if (v.missing >= 0) continue;
     const Eigen::VectorXd e = features::feature_error(set, features::feature_vector(v, set), s_star);
     ranked.emplace_back(e.cwiseProduct(w).norm(), T);

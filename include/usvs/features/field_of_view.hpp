@@ -86,6 +86,10 @@ struct ClippedSection {
 /// along ∂S are dropped. With W = none, every segment of S is a contour piece.
 [[nodiscard]] ClippedSection clip(const core::Section& s, const FieldOfView& w);
 
+/// R's boundary as closed loops (the pieces joined end to end, each arc cut into up to
+/// `arc_chords` chords; no normals): for measures that take polygons (the fit).
+[[nodiscard]] core::Section region_loops(const ClippedSection& r, int arc_chords = 64);
+
 /// Moments of R, exact: Green's theorem over the contour and border pieces, the border arcs
 /// in closed form (a fan of triangles plus a circular sector; docs/field-of-view.md).
 [[nodiscard]] moments::Moments moments_of(const ClippedSection& r);

@@ -51,6 +51,11 @@ void observe(slicing::PlaneSlicer& slicer, ProbeKind kind, const core::Pose& O_T
 /// The same from sections already in the planes' frames (e.g. contours segmented from images).
 void observe_sections(ProbeKind kind, std::vector<core::Section> sections, View& view, const ProbeFov& fov = {});
 
+/// Points along the object's edges that each plane sees, about spacing_mm apart, in the probe
+/// frame (plane i's (x, y) mapped by probe_T_plane(i)): the contour inside the field of view,
+/// never the image border (the whole section without a field of view). ICP's data.
+[[nodiscard]] std::vector<Eigen::Vector3d> edge_points_in_probe(const View& view, double spacing_mm);
+
 /// One feature of one plane.
 enum class Feature { xg, yg, alpha, sqrt_a, phi1, phi2 };
 struct FeatureRef {

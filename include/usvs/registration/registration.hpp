@@ -32,7 +32,9 @@ namespace usvs::registration {
 // Building blocks (used by the front door; usable alone).
 
 /// The desired view from intraoperative sections (one per probe plane, in the planes' frames).
-[[nodiscard]] servo::Desired desired_from_sections(features::ProbeKind kind, std::vector<core::Section> sections);
+/// With a field of view, each section is clipped by its plane's (docs/field-of-view.md).
+[[nodiscard]] servo::Desired desired_from_sections(features::ProbeKind kind, std::vector<core::Section> sections,
+                                                   const features::ProbeFov& fov = {});
 
 /// Runs the multi-plane virtual visual servoing on the preoperative mesh from `init`.
 struct RegistrationResult {
@@ -101,6 +103,9 @@ struct Intraop {
   imaging::SegmentOptions segment;   ///< images and volume
   /// Volume: the value beyond it; NaN: its darkest (brightest with segment.below).
   double background = std::numeric_limits<double>::quiet_NaN();
+  /// What each plane images (docs/field-of-view.md): images are segmented inside it only (the
+  /// image border is not an object edge), and the virtual probe sees through the same one.
+  features::ProbeFov fov{};
 };
 
 /// The intraoperative sections with what their segmentation dropped (per plane).
@@ -109,6 +114,7 @@ struct Acquired {
   std::array<imaging::Dropped, 3> dropped{};    ///< pieces left out by segment.pieces
   bool exact = false;                           ///< sliced from a mesh (no segmentation)
   double pixel_mm = 0;                          ///< the images' coarsest pixel (0 for exact data)
+  features::ProbeFov fov{};                     ///< each plane's field of view (sections clipped by it)
   double ms = 0;
 };
 /// Samples, segments or slices the intraoperative data (Intraop's order). InputError when a

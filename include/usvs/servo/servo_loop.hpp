@@ -34,7 +34,9 @@ struct Desired {
   features::View view;
 };
 /// The desired view from the mesh itself at a pose (the paper's simulation).
-[[nodiscard]] Desired desired_from_pose(slicing::PlaneSlicer& slicer, features::ProbeKind kind, const core::Pose& goal);
+/// With a field of view, the goal's sections are clipped by it (docs/field-of-view.md).
+[[nodiscard]] Desired desired_from_pose(slicing::PlaneSlicer& slicer, features::ProbeKind kind, const core::Pose& goal,
+                                        const features::ProbeFov& fov = {});
 
 /// The axis of a body of revolution, in the object frame: turning the object about it leaves
 /// every section unchanged.
@@ -80,6 +82,8 @@ struct ServoOptions {
   /// (the pose is known up to the roll).
   std::optional<RevolutionAxis> symmetry;
   bool keep_history = true;
+  /// Each plane's field of view: every observation is clipped by it (docs/field-of-view.md).
+  features::ProbeFov fov{};
 };
 
 /// One iteration, always with the paper's features (whatever the law used).

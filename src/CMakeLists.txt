@@ -54,3 +54,7 @@ usvs_stage(icp registration/icp.cpp)
 # lz4: the batched queries use FLANN's headers directly, and they call LZ4 (index
 # serialisation); libflann's own dependency on it is not passed on to its users.
 target_link_libraries(usvs_icp PUBLIC usvs_core PRIVATE pcl_registration pcl_search pcl_kdtree pcl_common lz4)
+
+# Tracking a moving object (docs/tracking.md): motions, the simulated loop, the controllers.
+usvs_stage(tracking tracking/motion.cpp tracking/tracking.cpp)
+target_link_libraries(usvs_tracking PUBLIC usvs_servo)

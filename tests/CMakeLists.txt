@@ -40,3 +40,4 @@ if(TARGET usvs)
   add_test(NAME cli_mesh_workdir
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_mesh_workdir.sh $<TARGET_FILE:usvs> ${PROJECT_SOURCE_DIR}/tests/data/spine_crop_12.mha)
 endif()
+usvs_test(test_tracking usvs_tracking usvs_io usvs_registration)

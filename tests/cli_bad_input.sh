@@ -148,7 +148,25 @@ bad study_bad_method study --mesh oct.off --methods=bogus
 bad study_open_mesh study --mesh open.off
 bad study_negative_restarts study --mesh oct.off --restarts=-1
 
+# usvs track: bad motions, rates, latencies, gains (docs/cli.md).
+track=(track --mesh oct.off --view=1,2,3,10,20,30 --duration=6)
+bad track_unknown_motion "${track[@]}" --motion=wobble:1,2
+bad track_short_spec "${track[@]}" --motion=breathing:10,4
+bad track_bad_n "${track[@]}" --motion=breathing:10,4,1.5
+bad track_nan_amp "${track[@]}" --motion=sine:nan,2
+bad track_zero_axis "${track[@]}" --motion=ramp:1,0,0,0
+bad track_no_file "${track[@]}" --motion=file:nowhere.csv
+bad track_zero_rate "${track[@]}" --motion=breathing:10,4,1 --rate=0
+bad track_bad_latency "${track[@]}" --motion=breathing:10,4,1 --latency=-1
+bad track_unstable_gain "${track[@]}" --motion=breathing:10,4,1 --gain=100
+bad track_bad_controller "${track[@]}" --motion=breathing:10,4,1 --controller=bogus
+bad track_view_misses track --mesh oct.off --view=0,0,500,0,0,0 --motion=breathing:10,4,1
+# A motion that takes the object out of the planes: reported, exit 1.
+start track_lost "${track[@]}" --motion=ramp:40 --controller=proportional --gain=1 --json
+
 wait
+[ "$(cat track_lost.status)" = 1 ] || fail "track_lost: exit status $(cat track_lost.status), expected 1"
+grep -q '"lost_frames": [1-9]' track_lost.out || fail "track_lost: no lost frames reported: $(head -c 300 track_lost.out)"
 for name in "${good_cases[@]}"; do check_good "$name"; done
 grep -q '[0-9]\+\.[0-9]\+' version.out || fail "version: no version number in: $(cat version.out)"
 grep -q -- '--mesh' help.out || fail "help: --mesh not described"

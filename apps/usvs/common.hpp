@@ -65,5 +65,6 @@ void add_mesh(CLI::App& app);
 void add_register(CLI::App& app);
 void add_table(CLI::App& app);
 void add_study(CLI::App& app);
+void add_track(CLI::App& app);
 
 }  // namespace usvs::app

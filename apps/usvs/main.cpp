@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   usvs::app::add_register(app);
   usvs::app::add_table(app);
   usvs::app::add_study(app);
+  usvs::app::add_track(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -4,7 +4,8 @@ set -euo pipefail
 pkgs=(build-essential cmake pkg-config ccache
       libeigen3-dev libcgal-dev libtbb-dev libpcl-dev libvtk9-dev zlib1g-dev libassimp-dev libopencv-dev
       libgtest-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libboost-dev
-      pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib)
+      pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
+      clang-14 libclang-rt-14-dev libfuzzer-14-dev)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -10,6 +10,7 @@ function(usvs_test name)
 endfunction()
 
 usvs_test(test_pose usvs_core)
+usvs_test(test_output_file usvs_core)
 usvs_test(test_interaction usvs_features)
 usvs_test(test_field_of_view usvs_features)
 usvs_test(test_moments usvs_moments usvs_features ${OpenCV_LIBS})
@@ -21,6 +22,10 @@ usvs_test(test_io usvs_io usvs_slicing usvs_features usvs_moments)
 if(TARGET usvs)
   add_test(NAME cli_bad_input
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_bad_input.sh $<TARGET_FILE:usvs> ${CMAKE_CURRENT_BINARY_DIR}/cli_bad_input)
+  # Faults at run time: unwritable folder, full disk, SIGINT (docs/cli.md).
+  add_test(NAME cli_output_faults
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_output_faults.sh $<TARGET_FILE:usvs> ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/cli_output_faults)
 endif()
 usvs_test(test_imaging usvs_imaging usvs_features ${OpenCV_LIBS})
 usvs_test(test_icp usvs_icp usvs_features usvs_slicing)
@@ -40,3 +45,6 @@ if(TARGET usvs)
   add_test(NAME cli_mesh_workdir
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_mesh_workdir.sh $<TARGET_FILE:usvs> ${PROJECT_SOURCE_DIR}/tests/data/spine_crop_12.mha)
 endif()
+
+# The fuzz targets' seeds and every crashing input found, replayed (docs/fuzzing.md).
+add_subdirectory(fuzz)

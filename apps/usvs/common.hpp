@@ -54,6 +54,10 @@ void add_fov_options(CLI::App* sub, FovArgs& f);
 [[nodiscard]] features::ProbeFov parse_fov_args(const FovArgs& f);
 [[nodiscard]] json fov_json(const features::ProbeFov& fov);  // {"US0": spec, "US1": ..., "US2": ...}
 
+/// SIGINT, SIGTERM and SIGHUP end usvs with 128 + the signal's number after removing the output
+/// files not finished (interrupt.cpp); called first in main, before any thread starts.
+void handle_interrupts();
+
 /// Set by a subcommand: 1 when the work ran but did not succeed (docs/cli.md).
 inline int exit_status = 0;
 

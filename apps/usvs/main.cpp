@@ -6,6 +6,7 @@
 #include "usvs/core/errors.hpp"
 
 int main(int argc, char** argv) {
+  usvs::app::handle_interrupts();
   CLI::App app{"usvs: multi-plane ultrasound visual servoing and registration by image moments"};
   app.set_version_flag("--version", std::string("usvs ") + USVS_VERSION);
   app.require_subcommand(1);

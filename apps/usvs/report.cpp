@@ -2,18 +2,18 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "usvs/core/errors.hpp"
+#include "usvs/core/output_file.hpp"
 
 namespace usvs::app {
 
 void save_png(const std::string& path, const cv::Mat& img) {
-  const std::string tmp = path + ".tmp.png";
-  if (!cv::imwrite(tmp, img)) throw core::InputError("cannot write '" + path + "'");
-  std::filesystem::rename(tmp, path);
+  std::vector<unsigned char> png;
+  if (!cv::imencode(".png", img, png)) throw core::InputError("cannot write '" + path + "': PNG encoding failed");
+  core::write_file(path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
 }
 
 namespace {
@@ -112,9 +112,7 @@ void write_convergence_plot(const std::string& dir, const servo::ServoResult& r,
 
 void write_iterations_csv(const std::string& dir, const servo::ServoResult& r, const features::FeatureSet& set,
                           const Eigen::VectorXd& s_star, const core::Pose* truth) {
-  const std::string path = dir + "/iterations.csv", tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
+  core::write_file(dir + "/iterations.csv", [&](std::ostream& out) {
     out.precision(17);
     out << "iteration";
     for (const auto& f : set) out << ',' << features::feature_name(f);
@@ -133,14 +131,12 @@ void write_iterations_csv(const std::string& dir, const servo::ServoResult& r, c
       }
       out << '\n';
     }
-    if (!out) throw core::InputError("cannot write '" + path + "'");
-  }
-  std::filesystem::rename(tmp, path);
+  });
 }
 
 void write_servo_report(const std::string& dir, const servo::ServoResult& r, const features::View& start,
                         const features::View& end, const features::View& desired, const core::Pose* truth) {
-  std::filesystem::create_directories(dir);
+  core::create_output_folder(dir);
   const features::FeatureSet set = features::paper_features(desired.kind);  // the history records these
   write_iterations_csv(dir, r, set, features::feature_vector(desired, set), truth);
   write_plane_images(dir, "start", start, desired);

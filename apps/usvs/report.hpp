@@ -12,7 +12,7 @@ class Mat;
 
 namespace usvs::app {
 
-/// Writes a PNG under a temporary name, then renames it.
+/// Writes a PNG whole or not at all (core::write_file).
 void save_png(const std::string& path, const cv::Mat& img);
 
 /// Everything --out writes for a servo run: iterations.csv, the plane pictures at start and

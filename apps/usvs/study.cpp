@@ -15,6 +15,7 @@
 #include "common.hpp"
 #include "report.hpp"
 #include "usvs/core/errors.hpp"
+#include "usvs/core/output_file.hpp"
 #include "usvs/io/mesh_io.hpp"
 #include "usvs/registration/icp.hpp"
 #include "usvs/registration/registration.hpp"
@@ -217,10 +218,8 @@ void run(const StudyArgs& a) {
     }
   }
   if (!a.out.empty()) {
-    std::filesystem::create_directories(a.out);
-    const std::string csv = a.out + "/study.csv", tmp = csv + ".tmp";
-    {
-      std::ofstream f(tmp);
+    core::create_output_folder(a.out);
+    core::write_file(a.out + "/study.csv", [&](std::ostream& f) {
       f.precision(10);
       f << "run,method,initial_t_mm,initial_r_deg,final_t_mm,final_r_deg,success,status,time_ms,truth,start\n";
       for (std::size_t mi = 0; mi < methods.size(); ++mi)
@@ -230,9 +229,7 @@ void run(const StudyArgs& a) {
             << (o.t < a.success_t && o.r < a.success_r) << ',' << o.status << ',' << o.ms << ',' << pose_text(trials[i].truth)
             << ',' << pose_text(trials[i].start) << '\n';
         }
-      if (!f) throw core::InputError("cannot write '" + csv + "'");
-    }
-    std::filesystem::rename(tmp, csv);
+    });
     write_plot(a.out + "/success.png", methods, trials, res, a);
   }
   j["peak_rss_mb"] = peak_rss_mb();

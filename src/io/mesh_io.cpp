@@ -11,6 +11,7 @@
 #include <fstream>
 
 #include "usvs/core/errors.hpp"
+#include "usvs/core/output_file.hpp"
 #include "usvs/core/shapes.hpp"
 
 namespace usvs::io {
@@ -103,16 +104,12 @@ core::TriMesh load_mesh(const std::string& path) {
 void save_mesh(const std::string& path, const core::TriMesh& mesh) {
   const std::string ext = std::filesystem::path(path).extension().string();
   if (ext == ".off") {  // assimp reads OFF but has no OFF exporter; the format is four lines of header.
-    const std::string tmp = path + ".tmp";
-    {
-      std::ofstream out(tmp);
+    core::write_file(path, [&](std::ostream& out) {
       out.precision(17);
       out << "OFF\n" << mesh.vertices.size() << ' ' << mesh.faces.size() << " 0\n";
       for (const auto& v : mesh.vertices) out << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
       for (const auto& f : mesh.faces) out << "3 " << f[0] << ' ' << f[1] << ' ' << f[2] << '\n';
-      if (!out) throw core::InputError("mesh '" + path + "': cannot write");
-    }
-    std::filesystem::rename(tmp, path);
+    });
     return;
   }
   const std::string format = ext == ".ply" ? "plyb" : ext == ".stl" ? "stlb" : ext == ".obj" ? "objnomtl" : "";
@@ -140,12 +137,9 @@ void save_mesh(const std::string& path, const core::TriMesh& mesh) {
     am->mFaces[f].mIndices = new unsigned[3]{unsigned(mesh.faces[f][0]), unsigned(mesh.faces[f][1]), unsigned(mesh.faces[f][2])};
   }
   Assimp::Exporter exporter;
-  const std::string tmp = path + ".tmp";
-  if (exporter.Export(&scene, format, tmp) != AI_SUCCESS) {
-    std::filesystem::remove(tmp);
-    throw core::InputError("mesh '" + path + "': cannot write: " + exporter.GetErrorString());
-  }
-  std::filesystem::rename(tmp, path);  // no half-written file under the final name
+  const aiExportDataBlob* blob = exporter.ExportToBlob(&scene, format);
+  if (!blob || blob->next) throw core::InputError("mesh '" + path + "': cannot write: " + exporter.GetErrorString());
+  core::write_file(path, std::string_view(static_cast<const char*>(blob->data), blob->size));  // whole or not at all
 }
 
 }  // namespace usvs::io

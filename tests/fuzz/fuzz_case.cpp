@@ -1,29 +1,12 @@
-// Fuzz target: case-file parsing. The bytes are parsed as JSON the way a case file is
-// (docs/cli.md "A case file"); every string under a pose key (probe_pose, init, init_error,
-// truth) is then read as a pose (core::parse_pose).
-#include <nlohmann/json.hpp>
-
+// Fuzz target: case files (docs/cli.md "A case file"), as `usvs register` reads them: the bytes
+// are a case file, read and checked by registration::read_case. The files it names are looked
+// up beside it, in the target's scratch folder, where there are none: the parsing and the
+// checks before loading are what is fuzzed.
 #include "fuzz_input.hpp"
-#include "usvs/core/pose.hpp"
-
-namespace {
-void poses_in(const nlohmann::json& j, int depth) {
-  if (depth > 64 || !j.is_structured()) return;
-  if (j.is_object())
-    for (const char* key : {"probe_pose", "init", "init_error", "truth"})
-      if (j.contains(key) && j.at(key).is_string())
-        usvs::fuzz::expect_ok_or_input_error([&] { (void)usvs::core::parse_pose(j.at(key).get<std::string>()); });
-  for (const auto& e : j) poses_in(e, depth + 1);
-}
-}  // namespace
+#include "usvs/registration/case_file.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(data, data + size);
-  } catch (const nlohmann::json::parse_error&) {
-    return 0;  // the CLI's "not valid JSON" (exit 2)
-  }
-  poses_in(j, 0);
+  const std::string path = usvs::fuzz::write_file("case.json", std::string_view(reinterpret_cast<const char*>(data), size));
+  usvs::fuzz::expect_ok_or_input_error([&] { (void)usvs::registration::read_case(path); });
   return 0;
 }

@@ -18,6 +18,10 @@ target_link_libraries(usvs_io PUBLIC usvs_core PRIVATE assimp::assimp CGAL::CGAL
 set(usvs_itk_includes ${ITK_INCLUDE_DIRS})
 list(REMOVE_ITEM usvs_itk_includes /usr/include)
 set_source_files_properties(io/volume_itk.cpp PROPERTIES INCLUDE_DIRECTORIES "${usvs_itk_includes}")
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")  # Debian's ITK headers accept GCC only
+  set_property(SOURCE io/volume_itk.cpp APPEND PROPERTY COMPILE_OPTIONS
+               -include ${PROJECT_SOURCE_DIR}/cmake/itk_clang.h)
+endif()
 
 # Volumes -> surface meshes: CGAL Mesh_3 from a grey image, in one translation unit
 # (~60 s and 3.3 GB to compile).

@@ -83,7 +83,7 @@ check sigint 130 "interrupted \(SIGINT\)" .
 # The read-only folder and the full disk: tmpfs mounts in a private mount namespace.
 if unshare -m true 2> /dev/null; then
   # One 4 KiB file system per case: a study.csv of 4 runs fits, nothing else does.
-  mkdir -p ro full_ply full_off full_report full_study full_mesh
+  mkdir -p ro full_ply full_off full_report full_study full_mesh full_mha full_nii full_mhd
   unshare -m bash -c '
     mount -t tmpfs -o ro,size=64k tmpfs ro || exit 9
     for d in full_*; do mount -t tmpfs -o size=4k tmpfs $d || exit 9; done
@@ -95,7 +95,10 @@ if unshare -m true 2> /dev/null; then
     run full_report servo --mesh "$1" --start=0,0,0,0,0,0 --goal=1,0,0,0,0,0 --out full_report/report
     run full_study study --mesh "$1" --n 4 --methods vvs-full --out full_study/study
     run full_mesh mesh --volume "$2" --iso 70 --facet-size 3 --out full_mesh/organ.ply
-    ls -A full_ply full_off full_mesh > full.list
+    run full_mha phantom --volume ct --out full_mha/ct.mha
+    run full_nii phantom --volume ct --out full_nii/ct.nii
+    run full_mhd phantom --volume ct --out full_mhd/ct.mhd
+    ls -A full_ply full_off full_mesh full_mha full_nii full_mhd > full.list
     find full_* -name ".tmp-*" -o -name "*.tmp" -o -name ".usvs-tmp-*" > full.temps
   ' "$usvs" "$egg" "$src/volumes/egg_ct.mha"
   [ $? = 9 ] && fail "tmpfs mounts failed"
@@ -106,8 +109,11 @@ if unshare -m true 2> /dev/null; then
   check full_report 2 "cannot write 'full_report/report/[a-zA-Z0-9_]+\.(png|csv)': No space left on device" .
   check full_study 2 "cannot write 'full_study/study/success.png': No space left on device" .
   check full_mesh 2 "cannot write 'full_mesh/organ.ply': No space left on device" .
+  check full_mha 2 "cannot write 'full_mha/ct.mha': No space left on device" .
+  check full_nii 2 "cannot write 'full_nii/ct.nii': No space left on device" .
+  check full_mhd 2 "cannot write 'full_mhd/ct.mhd': No space left on device" .
   [ -s full.temps ] && fail "full: temporaries left: $(cat full.temps)"
-  grep -Eq '\.(ply|off)$' full.list && fail "full: a mesh written on a full disk: $(cat full.list)"
+  grep -Eq '\.(ply|off|mha|nii|mhd|raw)$' full.list && fail "full: a mesh or volume written on a full disk: $(cat full.list)"
 else
   echo "not run: read-only and full file systems (unshare -m needs root)"
 fi

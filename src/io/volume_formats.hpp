@@ -26,6 +26,8 @@ enum class Format { metaimage, nrrd, nifti, inr, dicom, unknown };
 /// The most voxels a volume may have (2^31): beyond it every format's header is refused before
 /// anything is allocated (docs/bad-inputs.md).
 inline constexpr std::uint64_t kMaxVoxels = std::uint64_t(1) << 31;
+/// Voxel sizes (mm) and origins beyond these are damaged headers, not volumes.
+inline constexpr double kMinSpacing = 1e-4, kMaxSpacing = 1e4, kMaxOrigin = 1e9;
 /// No deflate stream expands more than 1032 times (zlib's maximum ratio): a compressed payload
 /// that would have to is refused before it is inflated.
 inline constexpr std::uint64_t kMaxInflateRatio = 1032;
@@ -34,12 +36,13 @@ inline constexpr std::uint64_t kMaxInflateRatio = 1032;
   throw core::InputError("volume '" + path + "': " + what);
 }
 
-/// INRIMAGE .inr / .inr.gz through CGAL's ImageIO (volume_inr.cpp).
+/// INRIMAGE .inr / .inr.gz through CGAL's ImageIO (volume_inr.cpp), after check_inr.
 [[nodiscard]] core::Volume load_inr(const std::string& path);
 
 /// MetaImage, NRRD, NIfTI files and DICOM series folders through ITK (volume_itk.cpp).
 [[nodiscard]] core::Volume load_itk(const std::string& path, Format format);
 /// Writes `path` (.mha, .mhd + .raw, .nrrd, .nii, .nii.gz) directly; the caller makes it atomic.
+/// InputError "FORMAT writer: CAUSE" (without the path: the caller names the final file).
 void save_itk(const std::string& path, const core::Volume& v);
 
 /// What a header says about where its voxels are and how they are stored, found by the minimal
@@ -67,6 +70,11 @@ struct Payload {
 /// CRC / Adler-32 errors and a wrong CompressedDataSize are seen).
 void check_payload(const std::string& path, const Payload& payload, std::uint64_t voxels, int bytes_per_voxel);
 
+/// Before CGAL's ImageIO reads an INRIMAGE file: the whole header (known fields, once each,
+/// numbers in range, at most 2^31 voxels) and the payload's exact length (inflated whole when
+/// gzip, so that corrupt or truncated streams are seen) (volume_payload.cpp).
+void check_inr(const std::string& path);
+
 /// The lower-case file name, for extension tests.
 [[nodiscard]] inline std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
@@ -83,7 +91,11 @@ inline void check_volume(core::Volume& v, const std::string& path) {
   if (v.data.size() != std::size_t(v.size.x()) * std::size_t(v.size.y()) * std::size_t(v.size.z()))
     fail(path, "data size does not match the dimensions");
   if (!(v.spacing.minCoeff() > 0) || !v.spacing.allFinite()) fail(path, "voxel spacing must be positive and finite");
+  if (v.spacing.minCoeff() < kMinSpacing || v.spacing.maxCoeff() > kMaxSpacing)
+    fail(path, "voxel spacing " + std::to_string(v.spacing.minCoeff()) + " to " + std::to_string(v.spacing.maxCoeff()) +
+                   " mm (must be 0.0001 to 10000 mm: a damaged header?)");
   if (!v.origin.allFinite() || !v.direction.allFinite()) fail(path, "origin or direction is not finite");
+  if (v.origin.cwiseAbs().maxCoeff() > kMaxOrigin) fail(path, "origin more than 10^9 mm from zero (a damaged header?)");
   // Volume::to_index inverts the direction by its transpose: it must be orthonormal. Files
   // written in single precision are off by ~1e-7; those are snapped to the nearest rotation.
   if ((v.direction.transpose() * v.direction - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-4)

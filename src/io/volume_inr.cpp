@@ -17,6 +17,7 @@ bool to_float(const Word* p, std::size_t n, std::vector<float>& out) {
 }  // namespace
 
 core::Volume load_inr(const std::string& path) {
+  check_inr(path);  // sizes backed by the file before ImageIO allocates
   CGAL::Image_3 image;
   bool ok = false;
   {

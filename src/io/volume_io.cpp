@@ -4,10 +4,14 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 
+#include <sys/statvfs.h>
 #include <unistd.h>
 
+#include "usvs/core/output_file.hpp"
 #include "volume_formats.hpp"
 
 namespace usvs::io {
@@ -30,6 +34,23 @@ Format format_of(const std::string& path) {
   if (ends_with(p, ".nii") || ends_with(p, ".nii.gz")) return Format::nifti;
   if (ends_with(p, ".inr") || ends_with(p, ".inr.gz")) return Format::inr;
   return Format::unknown;
+}
+
+// ITK's MetaImage and NIfTI writers do not report a failed write (on a full disk they leave a
+// short file and no error): what was written is read back and compared before it is moved into
+// place (save_volume stores every value exactly: narrowest()).
+void check_written(const std::string& path, const std::string& written, const core::Volume& v) {
+  bool same = false;
+  try {
+    const core::Volume back = load_volume(written);
+    same = back.size == v.size && back.data == v.data;
+  } catch (const core::InputError&) {
+  }
+  if (same) return;
+  const fs::path parent = fs::path(written).parent_path();
+  struct statvfs st {};
+  const bool full = ::statvfs(parent.empty() ? "." : parent.c_str(), &st) == 0 && st.f_bavail == 0;
+  throw core::InputError("cannot write '" + path + "': " + (full ? std::strerror(ENOSPC) : "the file written does not read back whole"));
 }
 
 }  // namespace
@@ -56,9 +77,22 @@ void save_volume(const std::string& path, const core::Volume& volume) {
   if (volume.size.minCoeff() <= 0 || volume.data.size() != std::size_t(volume.size.prod()))
     fail(path, "cannot write an empty or malformed volume");
   if (!(volume.spacing.minCoeff() > 0) || !volume.spacing.allFinite()) fail(path, "cannot write a volume with non-positive spacing");
-  // The files are written under their own names in a fresh folder beside the target (so that a
-  // .mhd names its .raw), then moved into place, data before header: the volume appears
-  // complete or not at all.
+  // One file (.mha, .nrrd, .nii, .nii.gz): through core::OutputFile, whole or not at all, removed
+  // when interrupted.
+  if (!ends_with(p, ".mhd")) {
+    core::OutputFile out(path);
+    try {
+      detail::save_itk(out.temp_path(), volume);
+    } catch (const core::InputError& e) {
+      throw core::InputError("cannot write '" + path + "': " + e.what());
+    }
+    check_written(path, out.temp_path(), volume);
+    out.commit();
+    return;
+  }
+  // A .mhd and its .raw: written under their own names in a fresh folder beside the target (so
+  // that the header names its .raw), then moved into place, data before header: the volume
+  // appears complete or not at all.
   static std::atomic<int> counter{0};
   const fs::path target(path);
   const fs::path parent = target.parent_path().empty() ? fs::path(".") : target.parent_path();
@@ -68,6 +102,7 @@ void save_volume(const std::string& path, const core::Volume& volume) {
   if (!fs::create_directory(tmp, ec)) fail(path, "cannot write in '" + parent.string() + "': " + ec.message());
   try {
     detail::save_itk((tmp / target.filename()).string(), volume);
+    check_written(path, (tmp / target.filename()).string(), volume);
     std::vector<fs::path> written;
     for (const auto& e : fs::directory_iterator(tmp)) written.push_back(e.path());
     std::stable_partition(written.begin(), written.end(), [&](const fs::path& w) { return w.filename() != target.filename(); });

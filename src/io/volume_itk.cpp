@@ -297,7 +297,7 @@ void save_itk(const std::string& path, const core::Volume& v) {
       case Storage::f32: write_as<float>(path, v, io, compress); break;
     }
   } catch (const itk::ExceptionObject& e) {
-    fail(path, std::string(name_of(f)) + " writer: " + cause(e));
+    throw core::InputError(std::string(name_of(f)) + " writer: " + cause(e));
   }
 }
 

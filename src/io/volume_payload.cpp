@@ -5,10 +5,13 @@
 #include <zlib.h>
 
 #include <array>
+#include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
+#include <sstream>
 
 #include "volume_formats.hpp"
 
@@ -25,9 +28,41 @@ std::string trim(const std::string& s) {
   return s.substr(a, b - a + 1);
 }
 
+// At most `most` characters of a header's text for a message, non-printable bytes as '?'.
+std::string shown(const std::string& s, std::size_t most = 40) {
+  std::string t = s.substr(0, most);
+  for (char& c : t)
+    if (!std::isprint(static_cast<unsigned char>(c))) c = '?';
+  return t;
+}
+
+// A whole token as a finite double in the normal range (or zero): an underflow, overflow, NaN or
+// trailing junk is refused.
+bool real_value(const std::string& t, double& x) {
+  if (t.empty()) return false;
+  errno = 0;
+  char* end = nullptr;
+  x = std::strtod(t.c_str(), &end);
+  return errno == 0 && end == t.c_str() + t.size() && std::isfinite(x) && (x == 0 || std::isnormal(x));
+}
+bool whole_value(const std::string& t, long long& x) {
+  if (t.empty() || !(std::isdigit(static_cast<unsigned char>(t[0])) || t[0] == '-' || t[0] == '+')) return false;
+  errno = 0;
+  char* end = nullptr;
+  x = std::strtoll(t.c_str(), &end, 10);
+  return errno == 0 && end == t.c_str() + t.size();
+}
+std::vector<std::string> words(const std::string& s) {
+  std::istringstream in(s);
+  std::vector<std::string> out;
+  std::string w;
+  while (in >> w) out.push_back(w);
+  return out;
+}
+
 std::uint64_t size_of(const std::string& path, const std::string& data_path) {
   std::error_code ec;
-  if (!fs::is_regular_file(data_path, ec)) fail(path, "data file '" + data_path + "' not found");
+  if (!fs::is_regular_file(data_path, ec)) fail(path, "data file '" + shown(data_path, 400) + "' not found");
   const auto n = fs::file_size(data_path, ec);
   if (ec) fail(path, "cannot read the size of '" + data_path + "'");
   return n;
@@ -42,7 +77,7 @@ std::int64_t integer(const std::string& path, const std::map<std::string, std::s
     errno = 0;
     char* end = nullptr;
     const long long x = std::strtoll(it->second.c_str(), &end, 10);
-    if (errno != 0 || end == it->second.c_str() || trim(end) != "") fail(path, std::string(k) + " is not a whole number: '" + it->second + "'");
+    if (errno != 0 || end == it->second.c_str() || trim(end) != "") fail(path, std::string(k) + " is not a whole number: '" + shown(it->second) + "'");
     return x;
   }
   return fallback;
@@ -87,20 +122,56 @@ Payload scan_metaimage(const std::string& path) {
   bool ended = false;
   const auto key_of = [](const std::string& line) { return trim(line.substr(0, line.find('='))); };
   const auto lines = header_lines(path, bytes, ended, [&](const std::string& l) { return key_of(l) == "ElementDataFile"; });
+  // metaio skips lines and fields it does not know, and takes defaults for what is missing: a
+  // damaged key ("ElementSp?cing") would silently become a spacing of 1. Every line must be a
+  // field metaio reads, given once.
+  static const std::set<std::string> kKeys = {
+      "Comment", "AcquisitionDate", "ObjectType", "ObjectSubType", "NDims", "Name", "ID", "ParentID", "Color",
+      "CompressedData", "CompressedDataSize", "BinaryData", "BinaryDataByteOrderMSB", "ElementByteOrderMSB",
+      "Position", "Offset", "Origin", "Orientation", "Rotation", "TransformMatrix", "CenterOfRotation", "DistanceUnits",
+      "AnatomicalOrientation", "ElementSpacing", "DimSize", "HeaderSize", "HeaderSizePerSlice", "Modality",
+      "SequenceID", "ElementMin", "ElementMax", "ElementNumberOfChannels", "ElementSize", "ElementType",
+      "ElementDataFile", "ElementToIntensityFunctionSlope", "ElementToIntensityFunctionOffset"};
   std::map<std::string, std::string> fields;
-  for (const auto& l : lines)
-    if (l.find('=') != std::string::npos) fields[key_of(l)] = trim(l.substr(l.find('=') + 1));
+  for (const auto& l : lines) {
+    if (l.find('=') == std::string::npos) fail(path, "MetaImage: header line without '=': '" + shown(l) + "'");
+    const std::string key = key_of(l);
+    if (!kKeys.count(key)) fail(path, "MetaImage: unknown header field '" + shown(key) + "'");
+    if (fields.count(key)) fail(path, "MetaImage: header field " + key + " given twice");
+    fields[key] = trim(l.substr(l.find('=') + 1));
+  }
   if (!fields.count("ElementDataFile")) fail(path, "MetaImage: no ElementDataFile in the header (not a MetaImage file, or truncated)");
+  if (fields.count("ObjectType") && fields["ObjectType"] != "Image") fail(path, "MetaImage: ObjectType is '" + shown(fields["ObjectType"]) + "', not Image");
   // metaio keeps DimSize and friends in arrays of 10; ITK's ImageIO takes at most 4.
   const std::int64_t ndims = integer(path, fields, {"NDims"}, -1);
   if (ndims < 2 || ndims > 4) fail(path, "MetaImage: NDims must be 2, 3 or 4 (is " + (fields.count("NDims") ? fields["NDims"] : "absent") + ")");
+  // The numeric fields: exactly as many numbers as NDims asks, each in range (metaio reads
+  // what it can and leaves the rest at its defaults).
+  const auto numbers = [&](const char* key, std::size_t n, bool whole) {
+    if (!fields.count(key)) return;
+    const auto w = words(fields[key]);
+    if (w.size() != n) fail(path, std::string("MetaImage: ") + key + " needs " + std::to_string(n) + " numbers, has " + std::to_string(w.size()));
+    for (const auto& t : w) {
+      double x;
+      long long k;
+      if (whole ? !whole_value(t, k) : !real_value(t, x)) fail(path, std::string("MetaImage: bad number '") + shown(t) + "' in " + key);
+    }
+  };
+  const auto nd = std::size_t(ndims);
+  if (!fields.count("DimSize")) fail(path, "MetaImage: no DimSize");
+  numbers("DimSize", nd, true);
+  for (const char* k : {"ElementSpacing", "ElementSize", "Offset", "Origin", "Position", "CenterOfRotation"}) numbers(k, nd, false);
+  for (const char* k : {"TransformMatrix", "Rotation", "Orientation"}) numbers(k, nd * nd, false);
+  for (const char* k : {"BinaryData", "CompressedData", "BinaryDataByteOrderMSB", "ElementByteOrderMSB"})
+    if (fields.count(k) && lower(fields[k]) != "true" && lower(fields[k]) != "false")
+      fail(path, std::string("MetaImage: ") + k + " must be True or False (is '" + shown(fields[k]) + "')");
   const std::int64_t channels = integer(path, fields, {"ElementNumberOfChannels"}, 1);
   if (channels != 1) fail(path, "MetaImage: vector volumes (ElementNumberOfChannels " + std::to_string(channels) + ") are not supported");
   const std::string type = fields.count("ElementType") ? fields["ElementType"] : "";
   static const std::array<const char*, 12> kTypes = {"MET_CHAR", "MET_UCHAR", "MET_SHORT", "MET_USHORT", "MET_INT", "MET_UINT",
                                                      "MET_LONG", "MET_ULONG", "MET_LONG_LONG", "MET_ULONG_LONG", "MET_FLOAT", "MET_DOUBLE"};
   if (std::find(kTypes.begin(), kTypes.end(), type) == kTypes.end())
-    fail(path, "MetaImage: unsupported ElementType '" + type + "' (scalar integer or floating-point types only)");
+    fail(path, "MetaImage: unsupported ElementType '" + shown(type) + "' (scalar integer or floating-point types only)");
 
   Payload p;
   const std::string where = fields["ElementDataFile"];
@@ -109,7 +180,7 @@ Payload scan_metaimage(const std::string& path) {
     p.offset = bytes;
   } else {
     if (where.rfind("LIST", 0) == 0 || where.find(' ') != std::string::npos || where.find('%') != std::string::npos)
-      fail(path, "MetaImage: multi-file data (ElementDataFile = " + where + ") is not supported");
+      fail(path, "MetaImage: multi-file data (ElementDataFile = " + shown(where) + ") is not supported");
     p.data_path = relative_to(path, where);
   }
   const std::string compressed = lower(fields.count("CompressedData") ? fields["CompressedData"] : "false");
@@ -118,7 +189,7 @@ Payload scan_metaimage(const std::string& path) {
     p.encoding = Payload::Encoding::zlib;
     p.declared_compressed = integer(path, fields, {"CompressedDataSize"}, -1);
     if (fields.count("CompressedDataSize") && p.declared_compressed <= 0)
-      fail(path, "MetaImage: CompressedDataSize must be positive (is " + fields["CompressedDataSize"] + ")");
+      fail(path, "MetaImage: CompressedDataSize must be positive (is " + shown(fields["CompressedDataSize"]) + ")");
   } else {
     p.encoding = binary == "false" ? Payload::Encoding::ascii : Payload::Encoding::raw;
     p.skip = integer(path, fields, {"HeaderSize"}, 0);
@@ -147,7 +218,7 @@ Payload scan_nrrd(const std::string& path) {
     p.offset = bytes;
   } else {
     if (file.rfind("LIST", 0) == 0 || file.find(' ') != std::string::npos)
-      fail(path, "NRRD: multi-file data (data file: " + file + ") is not supported");
+      fail(path, "NRRD: multi-file data (data file: " + shown(file) + ") is not supported");
     p.data_path = relative_to(path, file);
   }
   const std::int64_t line_skip = integer(path, fields, {"line skip", "lineskip"}, 0);
@@ -166,13 +237,13 @@ Payload scan_nrrd(const std::string& path) {
   else if (encoding == "gzip" || encoding == "gz") p.encoding = Payload::Encoding::gzip;
   else if (encoding == "ascii" || encoding == "text" || encoding == "txt") p.encoding = Payload::Encoding::ascii;
   else if (encoding == "hex") p.encoding = Payload::Encoding::hex;
-  else fail(path, "NRRD: unsupported encoding '" + encoding + "' (raw, gzip, ascii or hex)");
+  else fail(path, "NRRD: unsupported encoding '" + shown(encoding) + "' (raw, gzip, ascii or hex)");
   if (p.skip == -1 && p.encoding != Payload::Encoding::raw) fail(path, "NRRD: byte skip -1 needs raw encoding");
   return p;
 }
 
 // The first `n` bytes of a file, inflated when it is gzip.
-std::string head(const std::string& path, std::size_t n, bool& gzipped) {
+std::string head(const std::string& path, std::size_t n, bool& gzipped, const char* what) {
   std::ifstream f(path, std::ios::binary);
   std::string in(64 * 1024, '\0');
   f.read(in.data(), std::streamsize(in.size()));
@@ -189,14 +260,14 @@ std::string head(const std::string& path, std::size_t n, bool& gzipped) {
   const int rc = inflate(&z, Z_SYNC_FLUSH);
   out.resize(n - z.avail_out);
   inflateEnd(&z);
-  if (rc != Z_OK && rc != Z_STREAM_END && rc != Z_BUF_ERROR) fail(path, "NIfTI: gzip data corrupt at the start");
+  if (rc != Z_OK && rc != Z_STREAM_END && rc != Z_BUF_ERROR) fail(path, std::string(what) + ": gzip data corrupt at the start");
   return out;
 }
 
 Payload scan_nifti(const std::string& path) {
   Payload p;
   bool gz = false;
-  const std::string h = head(path, 544, gz);
+  const std::string h = head(path, 544, gz, "NIfTI");
   p.data_path = path;
   p.encoding = gz ? Payload::Encoding::gzip : Payload::Encoding::raw;
   if (h.size() < 348) fail(path, "NIfTI: header truncated (" + std::to_string(h.size()) + " of 348 bytes)");
@@ -214,22 +285,37 @@ Payload scan_nifti(const std::string& path) {
   if (sizeof_hdr != 348 && sizeof_hdr != 540) fail(path, "NIfTI: sizeof_hdr is neither 348 (NIfTI-1) nor 540 (NIfTI-2)");
   if (sizeof_hdr == 540 && h.size() < 540) fail(path, "NIfTI: header truncated (" + std::to_string(h.size()) + " of 540 bytes)");
   double vox_offset;
+  int bitpix = 0;
+  std::int64_t dims = 0;
+  std::array<double, 4> pixdim{};  // qfac, then the voxel sizes
   if (sizeof_hdr == 348) {
     if (std::memcmp(h.data() + 344, "n+1", 4) != 0) fail(path, "NIfTI: not a single-file NIfTI-1 (magic is not \"n+1\")");
-    p.nifti_bytes_per_voxel = get(72, std::int16_t{}) / 8;
+    dims = get(40, std::int16_t{});
+    bitpix = get(72, std::int16_t{});
+    for (std::size_t i = 0; i < 4; ++i) pixdim[i] = get(76 + 4 * i, float{});
     vox_offset = get(108, float{});
     p.nifti_slope = get(112, float{});
     p.nifti_inter = get(116, float{});
   } else {
     if (std::memcmp(h.data() + 4, "n+2", 3) != 0) fail(path, "NIfTI: not a single-file NIfTI-2 (magic is not \"n+2\")");
-    p.nifti_bytes_per_voxel = get(14, std::int16_t{}) / 8;
+    bitpix = get(14, std::int16_t{});
+    dims = get(16, std::int64_t{});
+    for (std::size_t i = 0; i < 4; ++i) pixdim[i] = get(104 + 8 * i, double{});
     vox_offset = double(get(168, std::int64_t{}));
     p.nifti_slope = get(176, double{});
     p.nifti_inter = get(184, double{});
   }
-  if (!std::isfinite(vox_offset) || vox_offset < sizeof_hdr || vox_offset > 1e12)
-    fail(path, "NIfTI: vox_offset " + std::to_string(vox_offset) + " is not a position after the header");
-  if (p.nifti_bytes_per_voxel <= 0 || p.nifti_bytes_per_voxel > 32) fail(path, "NIfTI: bitpix is not a whole number of bytes per voxel");
+  if (!std::isfinite(vox_offset) || vox_offset < sizeof_hdr || vox_offset > 1e12 || vox_offset != std::floor(vox_offset))
+    fail(path, "NIfTI: vox_offset " + std::to_string(vox_offset) + " is not a whole position after the header");
+  if (bitpix <= 0 || bitpix % 8 != 0 || bitpix > 256) fail(path, "NIfTI: bitpix " + std::to_string(bitpix) + " is not a whole number of bytes per voxel");
+  p.nifti_bytes_per_voxel = bitpix / 8;
+  if (dims < 1 || dims > 7) fail(path, "NIfTI: dim[0] is " + std::to_string(dims) + " (must be 1 to 7)");
+  // niftilib replaces a voxel size of 0 (or NaN) by 1 and a qfac other than -1 by 1: a damaged
+  // field would silently become another geometry.
+  if (pixdim[0] != 0 && pixdim[0] != 1 && pixdim[0] != -1) fail(path, "NIfTI: qfac (pixdim[0]) is " + std::to_string(pixdim[0]) + " (must be -1 or 1)");
+  for (std::int64_t i = 1; i <= std::min<std::int64_t>(dims, 3); ++i)
+    if (!(pixdim[std::size_t(i)] > 0) || !std::isfinite(pixdim[std::size_t(i)]))
+      fail(path, "NIfTI: voxel size pixdim[" + std::to_string(i) + "] is " + std::to_string(pixdim[std::size_t(i)]) + " (must be positive and finite)");
   p.skip = std::int64_t(vox_offset);
   // The standard: no scaling when scl_slope is 0. A zero slope with an intercept, or a scale
   // that is not finite, is a damaged header rather than a choice (docs/bad-inputs.md).
@@ -290,6 +376,36 @@ std::uint64_t inflated_size(const std::string& path, const std::string& data_pat
   return total;
 }
 
+// The values of ascii data from `offset` to the end (numbers separated by white space or
+// commas), or the digits of hex data; a token that is not a finite number is a fault.
+std::uint64_t text_values(const std::string& path, const std::string& data_path, std::uint64_t offset, bool hex) {
+  std::ifstream f(data_path, std::ios::binary);
+  f.seekg(std::streamoff(offset));
+  std::uint64_t n = 0;
+  std::string tok;
+  const auto flush = [&] {
+    double x;
+    if (tok.empty()) return;
+    if (!real_value(tok, x)) fail(path, "bad number '" + shown(tok) + "' in the ascii data");
+    ++n;
+    tok.clear();
+  };
+  for (char c; f.get(c);) {
+    const auto u = static_cast<unsigned char>(c);
+    if (hex) {
+      if (std::isxdigit(u)) ++n;
+      else if (!std::isspace(u)) fail(path, "a character that is not a hex digit in the hex data");
+    } else if (std::isspace(u) || c == ',') {
+      flush();
+    } else {
+      if (tok.size() > 64) fail(path, "bad number '" + shown(tok) + "...' in the ascii data");
+      tok += c;
+    }
+  }
+  flush();
+  return n;
+}
+
 }  // namespace
 
 Payload scan_payload(const std::string& path, Format format) {
@@ -315,12 +431,18 @@ void check_payload(const std::string& path, const Payload& p, std::uint64_t voxe
       if (p.skip >= 0 && available > skip + need)
         fail(path, "more data than the header declares (" + std::to_string(available) + " bytes for " + sizes + ")");
       return;
-    case Payload::Encoding::ascii:  // a number and a separator a voxel, at least
+    case Payload::Encoding::ascii: {  // exactly one number a voxel
       if (voxels > available / 2 + 1) fail(path, "ascii data too short for " + sizes);
+      const std::uint64_t n = text_values(path, p.data_path, p.offset, false);
+      if (n != voxels) fail(path, "ascii data hold " + std::to_string(n) + " values, the header declares " + std::to_string(voxels));
       return;
-    case Payload::Encoding::hex:
+    }
+    case Payload::Encoding::hex: {
       if (available < 2 * need) fail(path, "hex data too short for " + sizes);
+      const std::uint64_t n = text_values(path, p.data_path, p.offset, true);
+      if (n != 2 * need) fail(path, "hex data hold " + std::to_string(n) + " digits, the header declares " + std::to_string(2 * need));
       return;
+    }
     case Payload::Encoding::zlib:
     case Payload::Encoding::gzip: {
       std::uint64_t compressed = available;
@@ -340,6 +462,86 @@ void check_payload(const std::string& path, const Payload& p, std::uint64_t voxe
       return;
     }
   }
+}
+
+// INRIMAGE: CGAL's ImageIO reads the fields it knows up to the first empty or '#' line, skips
+// anything else up to "##}", then allocates XDIM x YDIM x ZDIM x VDIM words (unsigned: a "-1"
+// wraps) and reads them, ignoring data beyond. So the header is checked here first, whole, and
+// the payload's length against the sizes (inflated whole when gzip), before ImageIO sees it.
+void check_inr(const std::string& path) {
+  const char* what = "INRIMAGE: ";
+  bool gz = false;
+  const std::string h = head(path, 16 * 1024, gz, "INRIMAGE");
+  const std::string magic = "#INRIMAGE-4#{\n";
+  if (h.compare(0, magic.size(), magic) != 0) fail(path, std::string(what) + "not an INRIMAGE-4 file (no #INRIMAGE-4#{ magic line)");
+  const std::size_t close = h.find("\n##}\n");
+  if (close == std::string::npos) fail(path, std::string(what) + "header not closed by ##} in its first 16 KiB (truncated?)");
+  const std::uint64_t header = close + 5;
+  if (header % 256 != 0) fail(path, std::string(what) + "header of " + std::to_string(header) + " bytes (a multiple of 256 expected)");
+  std::map<std::string, std::string> fields;
+  std::istringstream in(h.substr(magic.size(), close + 1 - magic.size()));
+  std::string line;
+  int part = 0;  // 0 fields, 1 comments, 2 padding
+  while (std::getline(in, line)) {
+    if (line.size() > 255) fail(path, std::string(what) + "header line longer than 255 characters");
+    if (line.empty()) {
+      part = 2;
+      continue;
+    }
+    if (line[0] == '#') {
+      if (part == 2) fail(path, std::string(what) + "a comment after the header's padding");
+      part = 1;
+      continue;
+    }
+    if (part != 0) fail(path, std::string(what) + "a field after the header's comments or padding ('" + shown(line) + "'): ImageIO would ignore it");
+    const auto eq = line.find('=');
+    if (eq == std::string::npos) fail(path, std::string(what) + "header line without '=': '" + shown(line) + "'");
+    const std::string key = line.substr(0, eq), value = line.substr(eq + 1);
+    static const std::set<std::string> kKeys = {"XDIM", "YDIM", "ZDIM", "VDIM", "TYPE", "PIXSIZE", "SCALE", "CPU", "VX", "VY", "VZ",
+                                                "XO", "YO", "ZO", "TX", "TY", "TZ", "RX", "RY", "RZ"};
+    if (!kKeys.count(key)) fail(path, std::string(what) + "unknown header field '" + shown(key) + "'");
+    if (fields.count(key)) fail(path, std::string(what) + "header field " + key + " given twice");
+    fields[key] = value;
+  }
+  for (const char* k : {"XDIM", "YDIM", "ZDIM", "TYPE", "PIXSIZE", "CPU"})
+    if (!fields.count(k)) fail(path, std::string(what) + "no " + k + " in the header");
+  std::uint64_t voxels = 1;
+  for (const char* k : {"XDIM", "YDIM", "ZDIM", "VDIM"}) {
+    if (!fields.count(k)) continue;
+    long long d;
+    if (!whole_value(fields[k], d) || d < 1 || std::uint64_t(d) > kMaxVoxels)
+      fail(path, std::string(what) + k + " is '" + shown(fields[k]) + "' (must be 1 to 2^31)");
+    voxels *= std::uint64_t(d);
+    if (voxels > kMaxVoxels) fail(path, std::string(what) + "more than 2^31 voxels declared");
+  }
+  for (const char* k : {"VX", "VY", "VZ", "XO", "YO", "ZO", "TX", "TY", "TZ", "RX", "RY", "RZ"}) {
+    double x = 0;
+    if (fields.count(k) && !real_value(fields[k], x)) fail(path, std::string(what) + k + " is not a finite number: '" + shown(fields[k]) + "'");
+    if (fields.count(k) && k[0] == 'V' && !(x > 0)) fail(path, std::string(what) + k + " (a voxel size) must be positive, is " + shown(fields[k]));
+  }
+  const std::string type = fields["TYPE"], pixsize = fields["PIXSIZE"], cpu = fields["CPU"];
+  int bits = 0;
+  if (pixsize == "8 bits") bits = 8;
+  else if (pixsize == "16 bits") bits = 16;
+  else if (pixsize == "32 bits") bits = 32;
+  else if (pixsize == "64 bits") bits = 64;
+  const bool fixed = type == "signed fixed" || type == "unsigned fixed";
+  if (!(type == "float" && (bits == 32 || bits == 64)) && !(fixed && bits >= 8 && bits <= 32))
+    fail(path, std::string(what) + "unsupported TYPE '" + shown(type) + "' with PIXSIZE '" + shown(pixsize) + "'");
+  if (cpu != "decm" && cpu != "alpha" && cpu != "pc" && cpu != "sun" && cpu != "sgi") fail(path, std::string(what) + "unknown CPU '" + shown(cpu) + "'");
+  const std::uint64_t need = header + voxels * std::uint64_t(bits / 8);
+  const std::uint64_t size = size_of(path, path);
+  const std::string sizes = std::to_string(voxels) + " voxels of " + std::to_string(bits / 8) + " bytes";
+  if (!gz) {
+    if (size < need) fail(path, "data truncated (" + std::to_string(size - header) + " bytes for " + sizes + ")");
+    if (size > need) fail(path, "more data than the header declares (" + std::to_string(size - header) + " bytes for " + sizes + ")");
+    return;
+  }
+  if (need > kMaxInflateRatio * size + 1024)
+    fail(path, "the header declares " + sizes + ", more than " + std::to_string(size) + " compressed bytes can hold");
+  std::uint64_t consumed = 0;
+  const std::uint64_t total = inflated_size(path, path, 0, size, need, consumed);
+  if (total != need) fail(path, "compressed data truncated (" + std::to_string(total) + " bytes inflated, " + std::to_string(need) + " expected)");
 }
 
 }  // namespace usvs::io::detail

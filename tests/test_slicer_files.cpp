@@ -128,4 +128,44 @@ TEST(SlicerFiles, RegisterWritesTRegAsPrinted) {
   std::filesystem::remove_all(dir);
   std::remove(json.c_str());
 }
+
+// The same for every kind of case and method: the file read by ITK's TransformFileReader holds
+// the printed 4x4 `preop_T_probe_matrix` entry for entry (rotation row by row, then the
+// translation), fixed parameters zero, and maps points as the printed 6-vector T_reg does.
+TEST(SlicerFiles, RegisterTfmIsTRegForEveryMethod) {
+  const std::pair<const char*, const char*> runs[] = {
+      {"examples/us-us/pose1.json", "vvs"}, {"examples/us-ct/pose2.json", "vvs-paper"}, {"examples/us-us/pose2.json", "icp"},
+      {"examples/ideal/spheres_no_truth.json", "vvs"}};
+  for (const auto& [file, method] : runs) {
+    SCOPED_TRACE(std::string(file) + " " + method);
+    const std::string dir = testing::TempDir() + "/usvs_register_tfm", json = dir + ".json";
+    std::filesystem::remove_all(dir);
+    const std::string cmd = std::string(USVS_BINARY) + " register '" + USVS_SOURCE_DIR + "/" + file + "' --method " + method +
+                            " --out '" + dir + "' --json > '" + json + "' 2>/dev/null";
+    const int rc = std::system(cmd.c_str());
+    ASSERT_LE(WEXITSTATUS(rc), 1) << cmd;
+    std::ifstream in(json);
+    const nlohmann::json j = nlohmann::json::parse(in);
+    const auto affine = read_affine(dir + "/T_reg.tfm");
+    ASSERT_NE(affine, nullptr);
+    const auto params = affine->GetParameters();
+    ASSERT_EQ(params.size(), 12u);
+    const auto& M = j["preop_T_probe_matrix"];
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) EXPECT_EQ(params[unsigned(3 * r + c)], M[r][c].get<double>()) << r << "," << c;
+      EXPECT_EQ(params[unsigned(9 + r)], M[r][3].get<double>()) << "translation " << r;
+    }
+    for (unsigned i = 0; i < affine->GetFixedParameters().size(); ++i) EXPECT_EQ(affine->GetFixedParameters()[i], 0.0);
+    core::Vector6d v;
+    for (int i = 0; i < 6; ++i) v(i) = j["T_reg"][i].get<double>();
+    const core::Pose T = core::pose_from_vector(v);
+    for (const Eigen::Vector3d& x : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(30, -20, 5), Eigen::Vector3d(-3, 40, 10)}) {
+      const auto q = affine->TransformPoint(itk::Point<double, 3>(x.data()));
+      const Eigen::Vector3d y = T * x;
+      for (int i = 0; i < 3; ++i) EXPECT_NEAR(q[i], y(i), 1e-9);
+    }
+    std::filesystem::remove_all(dir);
+    std::remove(json.c_str());
+  }
+}
 #endif

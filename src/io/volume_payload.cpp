@@ -124,8 +124,9 @@ Payload scan_metaimage(const std::string& path) {
   const auto lines = header_lines(path, bytes, ended, [&](const std::string& l) { return key_of(l) == "ElementDataFile"; });
   // metaio skips lines and fields it does not know, and takes defaults for what is missing: a
   // damaged key ("ElementSp?cing") would silently become a spacing of 1. Every line must be a
-  // field metaio reads, given once.
-  static const std::set<std::string> kKeys = {
+  // field metaio reads, given once, or one it skips that writers put there for other readers
+  // (Kinds: the NRRD-style axis kinds the PLUS toolkit writes, as in volumes/plus_spine.mha).
+  static const std::set<std::string> kKeys = {"Kinds",
       "Comment", "AcquisitionDate", "ObjectType", "ObjectSubType", "NDims", "Name", "ID", "ParentID", "Color",
       "CompressedData", "CompressedDataSize", "BinaryData", "BinaryDataByteOrderMSB", "ElementByteOrderMSB",
       "Position", "Offset", "Origin", "Orientation", "Rotation", "TransformMatrix", "CenterOfRotation", "DistanceUnits",

@@ -14,10 +14,15 @@ def root():
     return ROOT
 
 
+def cli_path():
+    """The command-line tool: the one ctest passes in USVS_CLI, else build/bin/usvs."""
+    return os.environ.get("USVS_CLI", str(ROOT / "build" / "bin" / "usvs"))
+
+
 @pytest.fixture(scope="session")
 def cli():
-    """Runs `usvs ARGS` (the tool ctest passes in USVS_CLI, else build/bin/usvs) from the root."""
-    exe = os.environ.get("USVS_CLI", str(ROOT / "build" / "bin" / "usvs"))
+    """Runs `usvs ARGS` from the root."""
+    exe = cli_path()
 
     def run(*args):
         return subprocess.run([exe, *map(str, args)], cwd=ROOT, capture_output=True, text=True, timeout=600)

@@ -7,11 +7,12 @@ left out only if it is named in SLOW, with the reason; none is today."""
 import json
 import math
 import pathlib
+import subprocess
 
 import pytest
 
 import usvs
-from conftest import ROOT, cli_error
+from conftest import ROOT, cli_error, cli_path
 
 # Wall-clock measurements differ from run to run: present, numbers >= 0, not compared.
 TIMINGS = {"prepare_ms", "time_ms", "fit_ms", "ms_per_iteration", "preop_mesh_ms", "peak_rss_mb"}
@@ -50,15 +51,17 @@ def test_examples_are_found():
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_register_case_is_usvs_register_json(cli, case):
+def test_register_case_is_usvs_register_json(case):
     if case in SLOW:
         pytest.skip(f"{case}: {SLOW[case]}")
     path = str(ROOT / case)  # the document names the case as it was given
-    proc = cli("register", path, "--json")
-    assert proc.returncode in (0, 1), proc.stderr
-    expected = json.loads(proc.stdout)
+    # The command line runs beside the module (two cores: half the time).
+    proc = subprocess.Popen([cli_path(), "register", path, "--json"], cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
     got = usvs.register_case(path)
-    compare(got, expected)
+    out, err = proc.communicate(timeout=600)
+    assert proc.returncode in (0, 1), err
+    compare(got, json.loads(out))
     assert got["converged"] == (proc.returncode == 0)
 
 

@@ -54,7 +54,7 @@ target_link_libraries(usvs_imaging PUBLIC usvs_core PRIVATE ${OpenCV_LIBS})
 
 # The front door (registration.hpp), the fit measure (Boost.Geometry) and case files (nlohmann-json).
 usvs_stage(registration registration/registration.cpp registration/front_door.cpp registration/fit.cpp registration/case_file.cpp
-           registration/slicer_files.cpp)
+           registration/slicer_files.cpp registration/uncertainty.cpp)
 target_link_libraries(usvs_registration PUBLIC usvs_servo usvs_imaging usvs_icp PRIVATE usvs_segmentation usvs_io nlohmann_json::nlohmann_json)
 
 # The ICP baseline: PCL's ICP behind a pimpl, in one translation unit (~25-45 s, 1.35 GB to compile).

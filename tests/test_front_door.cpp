@@ -12,6 +12,7 @@
 #include "usvs/core/errors.hpp"
 #include "usvs/core/shapes.hpp"
 #include "usvs/imaging/probe_images.hpp"
+#include "usvs/io/volume_io.hpp"
 #include "usvs/phantoms/phantoms.hpp"
 #include "usvs/registration/case_file.hpp"
 #include "usvs/registration/registration.hpp"
@@ -215,7 +216,10 @@ TEST(CaseFile, ReproducesTheExampleAsTheCommandLine) {
   ASSERT_TRUE(c.truth.has_value());
   registration::Registration reg(c.preop);
   const registration::Result r = reg.run(c.intraop, c.init, registration::preset("vvs"));
-  EXPECT_EQ(r.status, registration::Status::unobservable);
+  // Never converged: the egg's roll is unobservable, and the images' contour distances leave
+  // a pose uncertainty above the tolerance (poor_fit; docs/registration.md).
+  EXPECT_TRUE(r.status == registration::Status::unobservable || r.status == registration::Status::poor_fit);
+  const std::string status = registration::to_string(r.status);
   const registration::Evaluation e = registration::evaluate(r, c.init, *c.truth);
   EXPECT_LT(e.final_modulo_roll->t_mm, 1.0);
   EXPECT_LT(e.final_modulo_roll->r_deg, 1.0);
@@ -223,16 +227,16 @@ TEST(CaseFile, ReproducesTheExampleAsTheCommandLine) {
   const nlohmann::json doc = nlohmann::json::parse(registration::register_case_json(path, "vvs"));
   const core::Vector6d v = core::pose_to_vector(r.preop_T_probe);
   for (int i = 0; i < 6; ++i) EXPECT_DOUBLE_EQ(doc["T_reg"][i].get<double>(), v(i));
-  EXPECT_EQ(doc["status"], "unobservable");
+  EXPECT_EQ(doc["status"], status);
 #ifdef USVS_BINARY
   const std::string out = testing::TempDir() + "/front_door_pose1.json";
   const std::string cmd = std::string(USVS_BINARY) + " register '" + path + "' --json > '" + out + "' 2>/dev/null";
   const int rc = std::system(cmd.c_str());
-  EXPECT_EQ(WEXITSTATUS(rc), 1);  // not converged: unobservable
+  EXPECT_EQ(WEXITSTATUS(rc), 1);  // not converged
   std::ifstream in(out);
   const nlohmann::json cli = nlohmann::json::parse(in);
   for (int i = 0; i < 6; ++i) EXPECT_DOUBLE_EQ(cli["T_reg"][i].get<double>(), v(i));
-  EXPECT_EQ(cli["status"], "unobservable");
+  EXPECT_EQ(cli["status"], status);
   std::remove(out.c_str());
 #endif
 }
@@ -262,4 +266,110 @@ TEST(CaseFile, FaultsNameTheFile) {
                    R"(", "iso": 100, "probe_pose": [0,0,0,0,0,0], "pixel_mm": 1e-300}})",
                "pixel_mm");
   expect_fault("dev_zero.json", R"({"preop": {"mesh": ")" + mesh + R"("}, "init": "/dev/zero"})", "not a regular file");
+}
+
+TEST(PreopVolume, LabelAndPiecesAsUsvsMesh) {
+  // A labelled volume: label 2 is a ball of radius 9 mm and a ball of radius 2 mm (1 % of its
+  // volume, below the default 5 %), label 1 a third ball that the label leaves out.
+  core::Volume v;
+  v.size = Eigen::Vector3i(60, 44, 44);
+  v.spacing = Eigen::Vector3d::Constant(0.5);
+  v.origin = Eigen::Vector3d(-15, -11, -11);
+  v.data.assign(std::size_t(v.size.prod()), 0.0f);
+  const Eigen::Vector3d big(-4, 0, 0), small(9, 0, 0), other(9, 0, 7);
+  for (int k = 0; k < v.size.z(); ++k)
+    for (int j = 0; j < v.size.y(); ++j)
+      for (int i = 0; i < v.size.x(); ++i) {
+        const Eigen::Vector3d p = v.to_world(Eigen::Vector3d(i, j, k));
+        v.at(i, j, k) = (p - big).norm() < 9 || (p - small).norm() < 2 ? 2.0f : (p - other).norm() < 3 ? 1.0f : 0.0f;
+      }
+  const double ball9 = 4.0 / 3 * M_PI * 9 * 9 * 9, ball2 = 4.0 / 3 * M_PI * 2 * 2 * 2;
+  registration::Preop preop;
+  preop.volume = registration::PreopVolume{v, 0, false, 1.0, 2.0};
+  {
+    const registration::Registration reg(preop);
+    const segmentation::PiecesReport& pr = reg.preop_pieces();
+    EXPECT_EQ(pr.pieces, 2u);
+    EXPECT_EQ(pr.kept, 1u);
+    EXPECT_EQ(pr.dropped, 1u);
+    EXPECT_NEAR(pr.dropped_mm3 / ball2, 1, 0.3);
+    EXPECT_NEAR(reg.mesh().signed_volume() / ball9, 1, 0.05);
+    EXPECT_LT((reg.mesh().bbox_max() - (big + Eigen::Vector3d::Constant(9))).cwiseAbs().maxCoeff(), 0.5);
+  }
+  preop.volume->pieces = segmentation::KeepPieces::all();
+  {
+    const registration::Registration reg(preop);
+    EXPECT_EQ(reg.preop_pieces().kept, 2u);
+    EXPECT_NEAR(reg.mesh().signed_volume() / (ball9 + ball2), 1, 0.05);
+  }
+
+  // The same through a case file: "label" and "pieces", and their faults.
+  const std::string dir = testing::TempDir(), vol = dir + "/labels.mha", path = dir + "/labels.json";
+  io::save_volume(vol, v);
+  auto write_case = [&](const std::string& preop_fields) {
+    std::ofstream(path) << R"({"preop": {"volume": ")" + vol + R"(", )" + preop_fields + R"(}, "intraop": {"mesh": ")" +
+                               USVS_SOURCE_DIR + R"(/meshes/egg.ply", "probe_pose": [0,0,0,0,0,0]}, "init": [0,0,0,0,0,0]})";
+  };
+  write_case(R"("label": 2, "pieces": "largest")");
+  registration::Case c = registration::read_case(path);
+  ASSERT_TRUE(c.preop.volume.has_value());
+  EXPECT_EQ(c.preop.volume->label, std::optional<double>(2.0));
+  EXPECT_EQ(c.preop.volume->pieces.mode, segmentation::KeepPieces::Mode::largest);
+  write_case(R"("label": 2)");
+  EXPECT_EQ(registration::read_case(path).preop.volume->pieces.fraction, segmentation::KeepPieces{}.fraction);
+  for (const std::string bad : {R"("label": 2, "iso": 1)", R"("pieces": "some", "iso": 1)", R"("label": 2, "below": true)", R"("facet_size": 1)"}) {
+    write_case(bad);
+    EXPECT_THROW((void)registration::read_case(path), core::InputError) << bad;
+  }
+  std::remove(path.c_str());
+  std::remove(vol.c_str());
+}
+
+// pose_uncertainty is a first-order worst case over contour displacements of a given RMS: the
+// pose that the servo actually finds when one plane's contour is shifted by sigma along x or
+// y, or turned about its centroid by sigma / (RMS radius) (normal displacements of RMS at
+// most sigma), moves by no more than it, and for one of them by a sizeable part of it (the
+// bound is not vacuous).
+TEST(Fit, PoseUncertaintyBoundsTheMoveOfAMovedContour) {
+  registration::Preop preop;
+  preop.mesh = core::blob(12, 0.3, 16);
+  registration::Registration reg(preop);
+  const core::Pose truth = pose(0.5, -0.5, 0.3, 10, 20, 30);
+  features::View at;
+  features::observe(reg.slicer(), features::ProbeKind::multi, truth, at, true);
+  const double sigma = 0.05;
+  for (int i = 0; i < 3; ++i) {
+    const registration::Acquired exact = exact_sections(reg.slicer(), truth);
+    std::array<double, 3> s{};
+    s[std::size_t(i)] = sigma;
+    const registration::PoseUncertainty u =
+        registration::pose_uncertainty(at, exact.sections, s, features::paper_features(features::ProbeKind::multi));
+    double largest = 0;
+    for (int field = 0; field < 3; ++field) {
+      registration::Acquired a = exact;
+      std::vector<Eigen::Vector2d> all;
+      for (const auto& loop : a.sections[std::size_t(i)].loops) all.insert(all.end(), loop.points.begin(), loop.points.end());
+      Eigen::Vector2d c = Eigen::Vector2d::Zero();
+      for (const auto& p : all) c += p;
+      c /= double(all.size());
+      double r2 = 0;
+      for (const auto& p : all) r2 += (p - c).squaredNorm();
+      const double theta = sigma / std::sqrt(r2 / double(all.size()));
+      const Eigen::Rotation2Dd turn(theta);
+      for (auto& loop : a.sections[std::size_t(i)].loops)
+        for (auto& p : loop.points)
+          p = field == 0 ? Eigen::Vector2d(p + Eigen::Vector2d(sigma, 0))
+              : field == 1 ? Eigen::Vector2d(p + Eigen::Vector2d(0, sigma))
+                           : Eigen::Vector2d(c + turn * (p - c));
+      const registration::Result r = reg.run(a, truth, registration::preset("vvs-paper"));
+      const core::PoseError e = core::pose_error(r.preop_T_probe, truth);
+      const std::string what = std::string(features::plane_name(i)) + " field " + std::to_string(field) + ": " + std::to_string(e.t_mm) +
+                               " mm " + std::to_string(e.r_deg) + " deg against " + std::to_string(u.t_mm) + " mm " +
+                               std::to_string(u.r_deg) + " deg";
+      EXPECT_LE(e.t_mm, 1.05 * u.t_mm) << what;
+      EXPECT_LE(e.r_deg, 1.05 * u.r_deg) << what;
+      largest = std::max({largest, e.t_mm / u.t_mm, e.r_deg / u.r_deg});
+    }
+    EXPECT_GT(largest, 0.1) << features::plane_name(i);
+  }
 }

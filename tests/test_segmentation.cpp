@@ -63,7 +63,9 @@ TEST(IntegerIso, SpineCropMeshesAtAnIsoEqualToVoxelValues) {
     o.iso = 100;
     const segmentation::MeshFidelity f = segmentation::mesh_fidelity(v, o, m);
     EXPECT_EQ(f.vertices.unresolved, 0u);
-    EXPECT_LT(f.vertices.max_mm, 0.01 * v.spacing.x());  // on the iso-surface, but for the tie's thousandth
+    // On the iso-surface, but for the level's move (under a thousandth of a voxel) and the
+    // measure's slack (an upper bound, along the gradient or the normal).
+    EXPECT_LT(f.vertices.max_mm, 0.02 * v.spacing.x());
     EXPECT_LT(f.centroids.max_mm, v.spacing.x());  // speckle at the scale of a voxel, facets of two
   }
 }
@@ -78,6 +80,26 @@ TEST(IntegerIso, PlateauAndCheckerboardAtTheIso) {
   });
   const core::TriMesh m = segmentation::volume_to_mesh(v, 100, false, 1.0);
   EXPECT_TRUE(io::check_mesh(m).ok());
+}
+
+// Three-valued noise (0, 50, 100) at the iso 75 halfway between two of them: on a face whose
+// corners alternate 50/100/50/100 the bilinear saddle lies exactly on the level and the
+// surface crosses itself; the manifold refinement then never ends (it ran past two minutes).
+// The level, moved off the grid values (volume_to_mesh), has no such saddle: a closed mesh.
+TEST(IntegerIso, HalfwayIsoOnThreeValuedNoiseFinishes) {
+  unsigned state = 1;  // a fixed linear congruential sequence: the same volume everywhere
+  const core::Volume v = grid(0, 15, 1.0, [&](const Eigen::Vector3d&) {
+    state = state * 1103515245u + 12345u;
+    return 50.0 * ((state >> 16) % 3);
+  });
+  segmentation::MeshOptions o;
+  o.iso = 75;
+  o.max_seconds = 60;  // far above what it takes: a MeshingError, not a hang, if it regresses
+  const core::TriMesh m = segmentation::volume_to_mesh(v, o);
+  EXPECT_TRUE(io::check_mesh(m).ok());
+  EXPECT_GT(m.signed_volume(), 0);
+  // On the iso-surface, but for the level's move (vertices, on average).
+  EXPECT_LT(segmentation::mesh_fidelity(v, o, m).vertices.mean_mm, 0.01);
 }
 
 TEST(Label, MeshesTheVoxelsOfOneLabel) {

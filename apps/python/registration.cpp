@@ -55,6 +55,8 @@ py::dict fit_dict(const Fit& fit) {
   d["within_tolerance"] = fit.within;
   d["p95_tolerance_mm"] = fit.p95_tolerance_mm;
   d["min_dice"] = fit.min_dice;
+  d["uncertainty_mm"] = fit.uncertainty_mm;
+  d["uncertainty_deg"] = fit.uncertainty_deg;
   return d;
 }
 
@@ -81,21 +83,27 @@ py::object json_loads(const std::string& text) { return py::module_::import("jso
 
 void bind_registration(py::module_& m) {
   // ---- descriptions ----
-  py::class_<Preop>(m, "Preop", "The preoperative side: a mesh (preoperative frame, mm), or a volume to segment at iso")
+  py::class_<Preop>(m, "Preop",
+                    "The preoperative side: a mesh (preoperative frame, mm), or a volume to segment at iso (or label); "
+                    "pieces: 'all', 'largest' or a fraction of the largest (default as usvs mesh)")
       .def(py::init([](std::optional<core::TriMesh> mesh, std::optional<core::Volume> volume, std::optional<double> iso, bool below,
-                       double facet_size_mm) {
+                       double facet_size_mm, std::optional<double> label, std::optional<std::string> pieces) {
              Preop p;
              if (mesh.has_value() == volume.has_value()) throw core::InputError("Preop needs a mesh or a volume (one of them)");
              if (mesh) p.mesh = std::move(*mesh);
              if (volume) {
-               if (!iso || !std::isfinite(*iso)) throw core::InputError("Preop: a volume needs a finite iso value");
+               if (iso.has_value() == label.has_value()) throw core::InputError("Preop: a volume needs an iso value or a label (one of them)");
+               if ((iso && !std::isfinite(*iso)) || (label && !std::isfinite(*label)))
+                 throw core::InputError("Preop: the iso value or label must be finite");
                if (!(facet_size_mm >= 0)) throw core::InputError("Preop: facet_size_mm must be >= 0");
-               p.volume = PreopVolume{std::move(*volume), *iso, below, facet_size_mm};
+               PreopVolume v{std::move(*volume), iso.value_or(0), below, facet_size_mm, label};
+               if (pieces) v.pieces = segmentation::parse_keep_pieces(*pieces);
+               p.volume = std::move(v);
              }
              return p;
            }),
            py::kw_only(), py::arg("mesh") = py::none(), py::arg("volume") = py::none(), py::arg("iso") = py::none(),
-           py::arg("below") = false, py::arg("facet_size_mm") = 0.0);
+           py::arg("below") = false, py::arg("facet_size_mm") = 0.0, py::arg("label") = py::none(), py::arg("pieces") = py::none());
 
   py::class_<Intraop>(m, "Intraop",
                       "What the intraoperative probe sees: sections (US0, US1, US2 in the planes' frames), images, a volume or "

@@ -21,6 +21,7 @@ struct MeshArgs {
   std::string volume, out, keep = "0.05";
   std::optional<double> iso, label;
   double facet_size = 0, facet_distance = 0;  // 0: the library's defaults
+  int max_seconds = segmentation::MeshOptions{}.max_seconds;
   bool below = false, json = false;
 };
 
@@ -29,6 +30,7 @@ void run(const MeshArgs& a) {
   if (a.below && a.label) throw core::InputError("mesh: --below goes with --iso, not --label");
   if (!(a.facet_size >= 0) || !std::isfinite(a.facet_size)) throw core::InputError("mesh: --facet-size must be > 0");
   if (!(a.facet_distance >= 0) || !std::isfinite(a.facet_distance)) throw core::InputError("mesh: --facet-distance must be > 0");
+  if (a.max_seconds < 0) throw core::InputError("mesh: --max-seconds must be >= 0");
   const segmentation::KeepPieces keep = segmentation::parse_keep_pieces(a.keep);
   // Refuse an output format before the work rather than after it.
   std::string ext = std::filesystem::path(a.out).extension().string();
@@ -46,6 +48,7 @@ void run(const MeshArgs& a) {
   if (a.iso) o.iso = *a.iso;
   o.label = a.label;
   o.below = a.below;
+  o.max_seconds = a.max_seconds;
   o.facet_size_mm = a.facet_size > 0 ? a.facet_size : segmentation::default_facet_size(v);
   o.facet_distance_mm = a.facet_distance > 0 ? a.facet_distance : segmentation::default_facet_distance(v, o.facet_size_mm);
   const auto t_mesh = std::chrono::steady_clock::now();
@@ -99,6 +102,8 @@ void add_mesh(CLI::App& app) {
                   "largest facet-to-surface distance in mm (Mesh_3 facet_distance); default half the largest voxel spacing, "
                   "or facet size / 20 where coarser");
   sub->add_option("--keep-pieces", a->keep, "largest, all, or FRACTION: the pieces whose volume is at least that fraction of the largest's")
+      ->capture_default_str();
+  sub->add_option("--max-seconds", a->max_seconds, "stop the refinement past this many seconds (exit 2); 0: no limit")
       ->capture_default_str();
   sub->add_flag("--json", a->json, "print one JSON document on stdout");
   sub->callback([a] { run(*a); });

@@ -110,6 +110,10 @@ void run(const RegisterArgs& a) {
   if (j["fit"]["gated"].get<bool>())
     std::printf("fit %s the tolerance (p95 <= %.3f mm, Dice >= %.2f)\n", j["fit"]["within_tolerance"].get<bool>() ? "within" : "OUTSIDE",
                 j["fit"]["p95_tolerance_mm"].get<double>(), j["fit"]["min_dice"].get<double>());
+  if (j["fit"].contains("uncertainty_mm"))
+    std::printf("pose uncertainty from the contour distances: %.3f mm, %.3f deg (at most %.2f mm, %.2f deg)\n",
+                j["fit"]["uncertainty_mm"].get<double>(), j["fit"]["uncertainty_deg"].get<double>(),
+                j["fit"]["max_uncertainty_mm"].get<double>(), j["fit"]["max_uncertainty_deg"].get<double>());
   if (j.contains("centroid_check")) std::printf("centroid distance along a 20 mm move in z: at most %.3f mm\n", j["centroid_check"]["max_d_mm"].get<double>());
 }
 }  // namespace

@@ -127,13 +127,30 @@ struct Reader {
     if (!p.contains("volume")) fail("'preop' needs 'mesh' or 'volume'");
     const std::string f = file(p, "volume", "preop.");
     PreopVolume v;
-    v.iso = number(p, "iso", "preop.");
+    if (p.contains("label") == p.contains("iso")) fail("'preop' needs 'iso' or 'label' (one of them) with 'volume'");
+    if (p.contains("label")) v.label = number(p, "label", "preop.");
+    else v.iso = number(p, "iso", "preop.");
     v.facet_size_mm = number(p, "facet_size", "preop.", 0.0);
     if (v.facet_size_mm < 0) fail("'preop.facet_size' must be > 0");
     v.below = flag(p, "below", "preop.");
+    if (v.below && v.label) fail("'preop.below' goes with 'iso', not 'label'");
+    if (p.contains("pieces")) {
+      const json& k = p.at("pieces");
+      if (k.is_string()) {
+        try {
+          v.pieces = segmentation::parse_keep_pieces(k.get<std::string>());
+        } catch (const core::InputError&) {
+          fail("'preop.pieces' must be \"all\", \"largest\" or a fraction of the largest piece in (0, 1]");
+        }
+      } else {
+        const double x = pieces(p, "preop.", 0);
+        v.pieces = x == 0 ? segmentation::KeepPieces::all() : segmentation::KeepPieces::above(x);
+      }
+    }
     v.volume = io::load_volume(f);
     char key[256];
-    std::snprintf(key, sizeof key, "|%.17g|%.17g|%d", v.iso, v.facet_size_mm, int(v.below));
+    std::snprintf(key, sizeof key, "|%.17g|%.17g|%d|%.17g|%s", v.label ? *v.label : v.iso, v.facet_size_mm, int(v.below) + 2 * int(bool(v.label)),
+                  v.pieces.fraction, v.pieces.to_string().c_str());
     c.preop_key = "volume|" + f + key;
     c.preop.volume = std::move(v);
   }
@@ -301,6 +318,10 @@ json document(const CaseRun& run, std::string_view method, double preop_mesh_ms)
   if (run.c.preop.volume) {
     j["preop_mesh_ms"] = preop_mesh_ms;
     j["preop_faces"] = run.preop->mesh().faces.size();
+    const segmentation::PiecesReport& pr = run.preop->preop_pieces();
+    j["preop_pieces"] = {{"found", pr.pieces}, {"kept", pr.kept}, {"dropped", pr.dropped}, {"cavities", pr.cavities},
+                         {"kept_mm3", pr.kept_mm3}, {"dropped_mm3", pr.dropped_mm3},
+                         {"rule", run.c.preop.volume->pieces.to_string()}};
   }
   // The fit, per plane.
   json planes = json::array();
@@ -314,6 +335,10 @@ json document(const CaseRun& run, std::string_view method, double preop_mesh_ms)
   if (r.fit.gated) {
     j["fit"]["p95_tolerance_mm"] = r.fit.p95_tolerance_mm;
     j["fit"]["min_dice"] = r.fit.min_dice;
+    j["fit"]["uncertainty_mm"] = r.fit.uncertainty_mm;
+    j["fit"]["uncertainty_deg"] = r.fit.uncertainty_deg;
+    j["fit"]["max_uncertainty_mm"] = r.fit.max_uncertainty_mm;
+    j["fit"]["max_uncertainty_deg"] = r.fit.max_uncertainty_deg;
     j["fit"]["pixel_mm"] = r.intraop.pixel_mm;
   }
   // What the intraoperative segmentation left out.

@@ -192,6 +192,8 @@ Fit fit_sections(const std::vector<core::Section>& intraop, const std::vector<co
   if (f.gated) {
     f.p95_tolerance_mm = std::max(tol.min_p95_mm, tol.k_p95 * pixel_mm);
     f.min_dice = tol.min_dice;
+    f.max_uncertainty_mm = tol.max_uncertainty_mm;
+    f.max_uncertainty_deg = tol.max_uncertainty_deg;
     for (std::size_t i = 0; i < n; ++i)
       f.within = f.within && f.planes[i].p95_mm <= f.p95_tolerance_mm && f.planes[i].dice >= tol.min_dice;
   }

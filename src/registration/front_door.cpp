@@ -213,18 +213,32 @@ struct Registration::Impl {
   double mesh_ms = 0, prepare_ms = 0;
   std::unique_ptr<IcpTarget> icp;
   double icp_spacing = 0;
+  segmentation::PiecesReport pieces;
   Impl(std::shared_ptr<const core::TriMesh> m, slicing::PlaneSlicer s, double mesh_ms_, double prepare_ms_)
       : mesh(std::move(m)), slicer(std::move(s)), axis(revolution_axis(*mesh)), mesh_ms(mesh_ms_), prepare_ms(prepare_ms_) {}
-  Impl(const Impl& o) : mesh(o.mesh), slicer(o.slicer), axis(o.axis), mesh_ms(o.mesh_ms), prepare_ms(o.prepare_ms) {}
+  Impl(const Impl& o)
+      : mesh(o.mesh), slicer(o.slicer), axis(o.axis), mesh_ms(o.mesh_ms), prepare_ms(o.prepare_ms), pieces(o.pieces) {}
 };
 
 namespace {
-std::shared_ptr<const core::TriMesh> preop_mesh(const Preop& p, const Progress& progress, double& ms) {
+std::shared_ptr<const core::TriMesh> preop_mesh(const Preop& p, const Progress& progress, double& ms,
+                                                segmentation::PiecesReport& pieces) {
   const auto t0 = std::chrono::steady_clock::now();
   if (!p.volume) return std::make_shared<const core::TriMesh>(p.mesh);
   const PreopVolume& v = *p.volume;
-  const double facet = v.facet_size_mm > 0 ? v.facet_size_mm : segmentation::default_facet_size(v.volume);
-  auto m = std::make_shared<const core::TriMesh>(segmentation::volume_to_mesh(v.volume, v.iso, v.below, facet, progress));
+  segmentation::MeshOptions o;
+  if (v.label) o.label = v.label;
+  else o.iso = v.iso;
+  o.below = v.below;
+  o.facet_size_mm = v.facet_size_mm > 0 ? v.facet_size_mm : segmentation::default_facet_size(v.volume);
+  auto m = std::make_shared<const core::TriMesh>(
+      segmentation::keep_pieces(segmentation::volume_to_mesh(v.volume, o, progress), v.pieces, &pieces));
+  if (progress && pieces.dropped > 0) {
+    char line[160];
+    std::snprintf(line, sizeof line, "preop: %zu pieces, kept %zu (%s), dropped %zu: %.1f mm3 of %.1f", pieces.pieces, pieces.kept,
+                  v.pieces.to_string().c_str(), pieces.dropped, pieces.dropped_mm3, pieces.kept_mm3 + pieces.dropped_mm3);
+    progress(line);
+  }
   ms = ms_since(t0);
   return m;
 }
@@ -232,11 +246,13 @@ std::shared_ptr<const core::TriMesh> preop_mesh(const Preop& p, const Progress& 
 
 Registration::Registration(const Preop& preop, const Progress& progress) {
   double ms = 0;
-  auto m = preop_mesh(preop, progress, ms);
+  segmentation::PiecesReport pieces;
+  auto m = preop_mesh(preop, progress, ms, pieces);
   const auto t0 = std::chrono::steady_clock::now();
   slicing::PlaneSlicer slicer(*m);
   const double prepare = ms_since(t0);
   impl_ = std::make_unique<Impl>(std::move(m), std::move(slicer), ms, prepare);
+  impl_->pieces = std::move(pieces);
 }
 Registration::Registration(const Registration& o) : impl_(std::make_unique<Impl>(*o.impl_)) {}
 Registration::Registration(Registration&&) noexcept = default;
@@ -246,6 +262,7 @@ const core::TriMesh& Registration::mesh() const { return *impl_->mesh; }
 const std::optional<Axis>& Registration::symmetry_axis() const { return impl_->axis; }
 double Registration::mesh_ms() const { return impl_->mesh_ms; }
 double Registration::prepare_ms() const { return impl_->prepare_ms; }
+const segmentation::PiecesReport& Registration::preop_pieces() const { return impl_->pieces; }
 slicing::PlaneSlicer& Registration::slicer() { return impl_->slicer; }
 
 features::View Registration::view_at(const core::Pose& P, bool interaction) {
@@ -363,6 +380,19 @@ Result Registration::run(const Acquired& intraop, const core::Pose& init, const 
         b[i] = features::region_loops(features::clip(b[i], intraop.fov[i]));
       }
     r.fit = fit_sections(a, b, intraop.exact ? 0.0 : intraop.pixel_mm, settings.fit);
+  }
+  if (r.fit.gated && r.status != Status::not_converged) {
+    // What the data can tell: the pose change that contour errors of the measured size allow,
+    // through the features the match ended on (the paper's).
+    features::View at;
+    features::observe(d.slicer, probe, r.preop_T_probe, at, true, intraop.fov);
+    std::array<double, 3> sigma{};
+    for (int i = 0; i < planes; ++i) sigma[std::size_t(i)] = std::isfinite(r.fit.planes[std::size_t(i)].mean_mm) ? r.fit.planes[std::size_t(i)].mean_mm : 0;
+    if (at.missing < 0) {
+      const PoseUncertainty u = pose_uncertainty(at, seen, sigma, features::paper_features(probe), intraop.fov, settings.servo.observability);
+      r.fit.uncertainty_mm = u.t_mm, r.fit.uncertainty_deg = u.r_deg;
+      r.fit.within = r.fit.within && u.t_mm <= r.fit.max_uncertainty_mm && u.r_deg <= r.fit.max_uncertainty_deg;
+    }
   }
   r.timings.fit_ms = ms_since(t1);
   if ((r.status == Status::converged || r.status == Status::unobservable) && !r.fit.within) r.status = Status::poor_fit;

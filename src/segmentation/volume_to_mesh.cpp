@@ -110,12 +110,15 @@ core::TriMesh volume_to_mesh(const core::Volume& v, const MeshOptions& o, const 
     throw core::InputError("volume_to_mesh: the volume must have at least two voxels along each axis");
   const core::Volume field = object_field(v, o);  // the object is field > 0
 
-  // A sample exactly on the level (an integer iso on an integer image) makes the surface pass
-  // through grid points, where Mesh_3's bisections along the grid lines of its seeding land on
-  // the same point twice ("... is already inserted on surface"). The tie is broken as the rule
-  // says (a value equal to the iso is outside): the level is raised by a thousandth of the
-  // smallest gap between it and a sample above it, so no sample equals it and the surface moves
-  // by at most a thousandth of a voxel, away from the equal samples.
+  // The level is moved off the grid values, always. A sample exactly on the level (an integer
+  // iso on an integer image) makes the surface pass through grid points, where Mesh_3's
+  // bisections along the grid lines of its seeding land on the same point twice ("... is
+  // already inserted on surface"); and an iso halfway between grid values (75 on 0/50/100,
+  // 100.5 on integers) puts the saddles of the trilinear interpolant exactly on the level, where
+  // the surface crosses itself and the manifold refinement never ends. The level is raised by
+  // an irrational-looking fraction (0.000618) of the smallest gap between it and a sample above
+  // it: no sample equals it (a value equal to the iso stays outside, the rule), no sum of
+  // samples is exactly balanced on it, and the surface moves by less than a thousandth of a voxel.
   float gap = std::numeric_limits<float>::infinity();
   bool tie = false;
   std::size_t inside = 0;
@@ -130,7 +133,7 @@ core::TriMesh volume_to_mesh(const core::Volume& v, const MeshOptions& o, const 
           lo = lo.cwiseMin(Eigen::Vector3i(i, j, k)), hi = hi.cwiseMax(Eigen::Vector3i(i, j, k));
         }
       }
-  const float shift = tie ? gap * 1e-3f : 0.0f;
+  const float shift = gap * 0.000618034f;
   // Mesh_3 sees the inside voxels' box and one voxel of background around it (clamped to the
   // volume): the field is negative beyond it, so the surface is the same, for less seeding work.
   lo = (lo.array() - 1).max(0).matrix();
@@ -167,6 +170,8 @@ core::TriMesh volume_to_mesh(const core::Volume& v, const MeshOptions& o, const 
   CGAL::parameters::internal::Mesh_3_options limits;
   limits.maximal_number_of_vertices = o.max_vertices;
   limits.pointer_to_error_code = &error;
+  std::atomic<bool> stop{false};  // set by the ticker past o.max_seconds
+  limits.pointer_to_stop_atomic_boolean = &stop;
 
   // Mesh_3 has no progress callback: a ticker thread says how long the refinement has run.
   std::mutex tick_mutex;
@@ -175,8 +180,10 @@ core::TriMesh volume_to_mesh(const core::Volume& v, const MeshOptions& o, const 
   const auto t0 = std::chrono::steady_clock::now();
   std::thread ticker([&] {
     std::unique_lock<std::mutex> lock(tick_mutex);
-    for (int s = 2; !tick.wait_for(lock, std::chrono::seconds(2), [&] { return done; }); s += 2)
+    for (int s = 2; !tick.wait_for(lock, std::chrono::seconds(2), [&] { return done; }); s += 2) {
       say("meshing, " + std::to_string(s) + " s");
+      if (o.max_seconds > 0 && s >= o.max_seconds) stop = true;
+    }
   });
   auto stop_ticker = [&] {
     {
@@ -223,6 +230,10 @@ core::TriMesh volume_to_mesh(const core::Volume& v, const MeshOptions& o, const 
     throw MeshingError("volume_to_mesh: Mesh_3 stopped at " + std::to_string(o.max_vertices) +
                        " vertices: the surface is finer than the criteria follow (noise at this iso value?); try a larger facet "
                        "distance or size, or another iso value");
+  if (error == CGAL::CGAL_MESH_3_STOPPED)
+    throw MeshingError("volume_to_mesh: Mesh_3 stopped after " + std::to_string(o.max_seconds) +
+                       " s (the time limit): the surface is finer than the criteria follow (noise at this iso value?); try a "
+                       "larger facet distance or size, another iso value, or a longer limit");
   if (error != CGAL::CGAL_MESH_3_NO_ERROR) throw MeshingError("volume_to_mesh: Mesh_3 stopped before the end");
   say("refined in " + std::to_string(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()).substr(0, 5) + " s");
 

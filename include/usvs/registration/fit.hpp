@@ -24,6 +24,10 @@ struct FitTolerance {
   double k_p95 = 4;
   double min_p95_mm = 1.0;
   double min_dice = 0.9;
+  /// And the pose uncertainty that the mismatch implies within these (registration.hpp,
+  /// pose_uncertainty: a worst case, several times the errors seen; docs/registration.md).
+  double max_uncertainty_mm = 2;
+  double max_uncertainty_deg = 3;
 };
 
 struct Fit {
@@ -33,6 +37,9 @@ struct Fit {
   bool within = true;       ///< every plane within the tolerance (true when not gated)
   double p95_tolerance_mm = 0;
   double min_dice = 0;
+  /// Gated fits: how far the pose may be from T_reg given the planes' mean contour distances.
+  double uncertainty_mm = 0, uncertainty_deg = 0;
+  double max_uncertainty_mm = 0, max_uncertainty_deg = 0;  ///< the tolerance on them
   [[nodiscard]] double worst_p95_mm() const;
   [[nodiscard]] double worst_dice() const;
 };

@@ -25,6 +25,7 @@
 #include "usvs/imaging/probe_images.hpp"
 #include "usvs/registration/fit.hpp"
 #include "usvs/registration/icp.hpp"
+#include "usvs/segmentation/mesh_pieces.hpp"
 #include "usvs/servo/servo_loop.hpp"
 
 namespace usvs::registration {
@@ -64,6 +65,20 @@ using Axis = servo::RevolutionAxis;
 /// object points, and the probe poses S * T and T see the same sections of a body of revolution.
 [[nodiscard]] core::Pose turn_about(const Axis& axis, double theta_deg);
 
+/// How far the pose may be from T_reg given a contour mismatch: the largest change of the pose
+/// that matches the features `set` when plane i's intraoperative contours move along their
+/// normals by any displacement field of RMS sigma_mm[i] along the contour, to first order
+/// (L^+ J d: L the interaction matrix at T_reg, J the features' derivative by each contour
+/// vertex's normal displacement, central differences), the planes combined in quadrature.
+/// Motions below `observability` times the largest singular value of L are left out (the
+/// unobservable ones, reported apart). docs/registration.md, "The fit measure".
+struct PoseUncertainty {
+  double t_mm = 0, r_deg = 0;
+};
+[[nodiscard]] PoseUncertainty pose_uncertainty(const features::View& at_T_reg, const std::vector<core::Section>& intraop,
+                                               const std::array<double, 3>& sigma_mm, const features::FeatureSet& set,
+                                               const features::ProbeFov& fov = {}, double observability = 1e-3);
+
 // ---------------------------------------------------------------------------------------------
 // The front door.
 
@@ -76,6 +91,10 @@ struct PreopVolume {
   double iso = 0;              ///< the object: trilinear value above iso (below: under it)
   bool below = false;
   double facet_size_mm = 0;    ///< 0: segmentation::default_facet_size(volume)
+  /// Or, instead of iso: the voxels equal to this label (a labelled image).
+  std::optional<double> label;
+  /// Which of the mesh's pieces are the object (default as `usvs mesh`: docs/cli.md).
+  segmentation::KeepPieces pieces{};
 };
 
 /// The preoperative side: a surface mesh in the preoperative frame (mm), or a volume to
@@ -234,6 +253,8 @@ class Registration {
   [[nodiscard]] const std::optional<Axis>& symmetry_axis() const;
   [[nodiscard]] double mesh_ms() const;     ///< segmenting the preoperative volume (0 for a mesh)
   [[nodiscard]] double prepare_ms() const;  ///< the slicer's hierarchy
+  /// A segmented volume: the pieces found and those dropped by PreopVolume::pieces.
+  [[nodiscard]] const segmentation::PiecesReport& preop_pieces() const;
   [[nodiscard]] slicing::PlaneSlicer& slicer();
 
   /// Registers from `init` (preop_T_probe at the start): `intraop` acquired first.

@@ -25,6 +25,9 @@ struct MeshOptions {
   /// Refinement stops (MeshingError) past this many Delaunay vertices: a surface finer than
   /// the criteria can follow (white noise at a mid-grey iso) instead of running for ever.
   std::size_t max_vertices = 4'000'000;
+  /// And past this many seconds of refinement (checked every 2 s; 0: no limit). Bounds the
+  /// time on any input; a finished mesh does not depend on it (docs/benchmarks.md for times).
+  int max_seconds = 120;
 };
 
 /// Mesh_3 could not mesh a valid volume with these settings (CGAL failure, vertex limit). It is

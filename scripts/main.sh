@@ -5,8 +5,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh --target usvs
 # The egg is a body of revolution: its roll about its axis cannot be registered, so the
-# status is `unobservable` and the exit status 1 (docs/cli.md); the pose is right up to that
-# roll ("pose error without the roll"). Anything else but 0 or 1 is a failure of the job.
+# status is never `converged` and the exit status is 1 (docs/cli.md); the pose is right up to
+# that roll ("pose error without the roll"). Anything else but 0 or 1 is a failure of the job.
 status=0
 build/bin/usvs register examples/us-us/pose1.json --out build/main-job || status=$?
 [ "$status" -le 1 ] || exit "$status"

@@ -107,13 +107,14 @@ void run(const RegisterArgs& a) {
     std::printf("fit %s: contour distance mean %.3f, p95 %.3f, max %.3f mm; Dice %.4f\n", p["plane"].get<std::string>().c_str(),
                 p["mean_mm"].is_number() ? p["mean_mm"].get<double>() : INFINITY, p["p95_mm"].is_number() ? p["p95_mm"].get<double>() : INFINITY,
                 p["max_mm"].is_number() ? p["max_mm"].get<double>() : INFINITY, p["dice"].get<double>());
-  if (j["fit"]["gated"].get<bool>())
-    std::printf("fit %s the tolerance (p95 <= %.3f mm, Dice >= %.2f)\n", j["fit"]["within_tolerance"].get<bool>() ? "within" : "OUTSIDE",
-                j["fit"]["p95_tolerance_mm"].get<double>(), j["fit"]["min_dice"].get<double>());
-  if (j["fit"].contains("uncertainty_mm"))
-    std::printf("pose uncertainty from the contour distances: %.3f mm, %.3f deg (at most %.2f mm, %.2f deg)\n",
-                j["fit"]["uncertainty_mm"].get<double>(), j["fit"]["uncertainty_deg"].get<double>(),
-                j["fit"]["max_uncertainty_mm"].get<double>(), j["fit"]["max_uncertainty_deg"].get<double>());
+  if (j["fit"]["gated"].get<bool>()) {
+    const json& f = j["fit"];
+    std::printf("pose uncertainty from the contour distances: %.3f mm, %.3f deg\n", f["uncertainty_mm"].get<double>(),
+                f["uncertainty_deg"].get<double>());
+    std::printf("fit %s the tolerance (p95 <= %.3f mm, Dice >= %.2f, uncertainty <= %.2f mm and %.2f deg)\n",
+                f["within_tolerance"].get<bool>() ? "within" : "OUTSIDE", f["p95_tolerance_mm"].get<double>(), f["min_dice"].get<double>(),
+                f["max_uncertainty_mm"].get<double>(), f["max_uncertainty_deg"].get<double>());
+  }
   if (j.contains("centroid_check")) std::printf("centroid distance along a 20 mm move in z: at most %.3f mm\n", j["centroid_check"]["max_d_mm"].get<double>());
 }
 }  // namespace

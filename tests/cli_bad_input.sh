@@ -186,6 +186,22 @@ grep -q -- '--mesh' help.out || fail "help: --mesh not described"
 grep -q -- '--pose' help.out || fail "help: --pose not described"
 head -c 1 features_ok.out | grep -q '{' || fail "features_ok: stdout is not a JSON document"
 for name in "${bad_cases[@]}"; do check_bad "$name"; done
+# The faults some files are named for, said: a refusal for another reason would hide a gap (the
+# DICOM one once ended in exit 2 too, after allocating 4 GB and 20 s).
+said() { grep -q -- "$2" "$1.err" || fail "$1: the error does not say '$2': $(cat "$1.err")"; }
+said file_dicom_pixel_data_past_end "(7FE0,0010) of 4026531840 bytes that runs past the end"
+said file_inr_extra_data_inr "more data than the header declares"
+said file_inr_garbled_field_inr "unknown header field"
+said file_mha_unknown_field_mha "unknown header field"
+said file_mha_dimsize_short_mha "DimSize needs 3 numbers"
+said file_nii_zero_voxel_size_nii "pixdim\[1\] is 0"
+said file_nii_fractional_vox_offset_nii "vox_offset 352.5"
+said file_nrrd_ascii_extra_values_nrrd "69 values, the header declares 64"
+said file_obj_normal_index_missing_obj "normal that is not there"
+said file_off_face_extra_numbers_off "face 3 has 3 colour numbers"
+said file_off_negative_edge_count_off "bad counts line"
+said file_off_vertex_extra_numbers_off "vertex 2 has 5 numbers"
+said file_ply_bad_version_ply "version 1.0 expected"
 [ "${#bad_cases[@]}" -ge 35 ] || fail "only ${#bad_cases[@]} bad-input cases ran"
 
 if [ "$failures" -ne 0 ]; then

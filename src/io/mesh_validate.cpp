@@ -157,9 +157,11 @@ void validate_ply(const std::string& path) {
     if (!(in >> key) || key == "comment" || key == "obj_info") continue;
     if (key == "format") {
       std::string version;
+      std::string extra;
       in >> format >> version;
       if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
         fail(path, "PLY: unknown format '" + format + "'");
+      if (version != "1.0" || (in >> extra)) fail(path, "PLY: bad format line '" + line.substr(0, 60) + "' (version 1.0 expected)");
     } else if (key == "element") {
       PlyElement e;
       std::string n;
@@ -292,31 +294,48 @@ void validate_off(const std::string& path) {
   toks.erase(toks.begin());
   if (!toks.empty() && toks[0] == "BINARY") fail(path, "OFF: binary OFF is not supported");
   if (toks.empty() && !next_line()) fail(path, "OFF: no vertex and face counts");
-  std::uint64_t nv = 0, nf = 0;
-  if (toks.size() < 2 || toks.size() > 3 || !count(toks[0], nv) || !count(toks[1], nf))
+  std::uint64_t nv = 0, nf = 0, ne = 0;
+  if (toks.size() < 2 || toks.size() > 3 || !count(toks[0], nv) || !count(toks[1], nf) || (toks.size() == 3 && !count(toks[2], ne)))
     fail(path, "OFF: bad counts line (vertices faces [edges], each 0 to 2^31-1)");
+  // What a vertex line holds: x y z, then a normal (N), texture coordinates (ST), a colour (C:
+  // an index or 3 or 4 components). A line with other numbers is damaged, not read in part.
+  const bool normals = magic.find('N') != std::string::npos, colours = magic.find('C') != std::string::npos,
+             texture = magic.rfind("ST", 0) == 0;
+  const std::size_t vertex_numbers = 3 + (normals ? 3 : 0) + (texture ? 2 : 0);
   const auto size = std::filesystem::file_size(path);
   if (nv * 6 + nf * 8 > size) fail(path, "OFF: " + std::to_string(nv) + " vertices and " + std::to_string(nf) + " faces cannot fit in " + std::to_string(size) + " bytes (truncated or bad counts)");
   for (std::uint64_t v = 0; v < nv; ++v) {
     if (!next_line()) fail(path, "OFF: truncated at vertex " + std::to_string(v) + " of " + std::to_string(nv));
     double x;
-    if (toks.size() < 3) fail(path, "OFF: vertex " + std::to_string(v) + " has fewer than 3 coordinates");
+    const std::size_t extra = toks.size() - std::min(toks.size(), vertex_numbers);
+    if (toks.size() < vertex_numbers || (extra && !(colours && (extra == 1 || extra == 3 || extra == 4))))
+      fail(path, "OFF: vertex " + std::to_string(v) + " has " + std::to_string(toks.size()) + " numbers (" + magic + ": " +
+                     std::to_string(vertex_numbers) + (colours ? " and a colour" : "") + ")");
     for (const auto& t : toks)
       if (!real(t, x)) fail(path, "OFF: bad number '" + t.substr(0, 40) + "' at vertex " + std::to_string(v));
   }
+  std::size_t face_colour = 0;
   for (std::uint64_t f = 0; f < nf; ++f) {
     if (!next_line()) fail(path, "OFF: truncated at face " + std::to_string(f) + " of " + std::to_string(nf));
     long long n;
     if (!whole(toks[0], n) || n < 3 || std::uint64_t(n) > std::min<std::uint64_t>(kMaxPolygon, nv) || toks.size() < std::size_t(n) + 1)
       fail(path, "OFF: face " + std::to_string(f) + " has a bad vertex count '" + toks[0].substr(0, 40) + "'");
+    // After the indices: nothing, or a colour (an index, or 3 or 4 components: integers 0 to
+    // 255 or reals 0 to 1), the same on every face.
+    const std::size_t colour = toks.size() - 1 - std::size_t(n);
+    if (colour != 0 && colour != 1 && colour != 3 && colour != 4)
+      fail(path, "OFF: face " + std::to_string(f) + " has " + std::to_string(colour) + " numbers after its " + std::to_string(n) + " indices");
+    if (f == 0) face_colour = colour;
+    else if (colour != face_colour)
+      fail(path, "OFF: face " + std::to_string(f) + " has " + std::to_string(colour) + " colour numbers, face 0 has " + std::to_string(face_colour));
     for (std::size_t j = 1; j < toks.size(); ++j) {
       long long i;
       double x;
       if (j <= std::size_t(n)) {
         if (!whole(toks[j], i) || i < 0 || std::uint64_t(i) >= nv)
           fail(path, "OFF: face " + std::to_string(f) + " refers to vertex '" + toks[j].substr(0, 40) + "' of " + std::to_string(nv));
-      } else if (!real(toks[j], x)) {  // a colour
-        fail(path, "OFF: bad number '" + toks[j].substr(0, 40) + "' at face " + std::to_string(f));
+      } else if (!real(toks[j], x) || x < 0 || x > 255 || (x > 1 && x != std::floor(x))) {
+        fail(path, "OFF: bad colour '" + toks[j].substr(0, 40) + "' at face " + std::to_string(f));
       }
     }
   }
@@ -329,7 +348,7 @@ void validate_off(const std::string& path) {
 void validate_obj(const std::string& path) {
   std::istringstream in(read_all(path));
   std::string line, key, t;
-  std::uint64_t nv = 0, nf = 0, lineno = 0;
+  std::uint64_t nv = 0, nf = 0, nvt = 0, nvn = 0, lineno = 0;
   while (std::getline(in, line)) {
     ++lineno;
     std::istringstream ls(line);
@@ -344,13 +363,35 @@ void validate_obj(const std::string& path) {
       }
       if (k < 3 || k > 4 + 3) fail(path, "OBJ: a vertex needs 3 coordinates" + where);
       ++nv;
-    } else if (key == "f") {
+    } else if (key == "vt" || key == "vn") {
       int k = 0;
+      double x;
       while (ls >> t) {
+        if (!real(t, x)) fail(path, "OBJ: bad number '" + t.substr(0, 40) + "'" + where);
+        ++k;
+      }
+      if (key == "vn" ? k != 3 : (k < 1 || k > 3)) fail(path, "OBJ: a " + key + " line with " + std::to_string(k) + " numbers" + where);
+      ++(key == "vt" ? nvt : nvn);
+    } else if (key == "f") {
+      // CGAL's reader skips to the next space after each index: a tab would hide vertices.
+      if (line.find('\t') != std::string::npos) fail(path, "OBJ: a tab in a face line (indices are separated by spaces)" + where);
+      int k = 0;
+      // v, v/vt, v//vn or v/vt/vn: each index within what came before (negative: counted back).
+      const auto in_range = [](const std::string& x, std::uint64_t n) {
         long long i;
-        const std::string first = t.substr(0, t.find('/'));
-        if (!whole(first, i) || i == 0 || (i > 0 && std::uint64_t(i) > nv) || (i < 0 && std::uint64_t(-i) > nv))
+        return whole(x, i) && i != 0 && ((i > 0 && std::uint64_t(i) <= n) || (i < 0 && std::uint64_t(-i) <= n));
+      };
+      while (ls >> t) {
+        std::vector<std::string> parts;
+        for (std::size_t a = 0, b; a <= t.size(); a = b + 1) {
+          b = std::min(t.find('/', a), t.size());
+          parts.push_back(t.substr(a, b - a));
+        }
+        if (parts.size() > 3 || !in_range(parts[0], nv))
           fail(path, "OBJ: face refers to vertex '" + t.substr(0, 40) + "' of the " + std::to_string(nv) + " before it" + where);
+        if ((parts.size() > 1 && !parts[1].empty() && !in_range(parts[1], nvt)) || (parts.size() == 2 && parts[1].empty()) ||
+            (parts.size() == 3 && !in_range(parts[2], nvn)))
+          fail(path, "OBJ: face corner '" + t.substr(0, 40) + "' refers to a texture coordinate or normal that is not there" + where);
         ++k;
       }
       if (k < 3) fail(path, "OBJ: a face needs 3 vertices" + where);

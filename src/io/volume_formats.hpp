@@ -75,6 +75,11 @@ void check_payload(const std::string& path, const Payload& payload, std::uint64_
 /// gzip, so that corrupt or truncated streams are seen) (volume_payload.cpp).
 void check_inr(const std::string& path);
 
+/// Before GDCM reads a file of a DICOM folder: a DICOM Part 10 file (preamble, DICM) whose data
+/// elements, sequences and items all fit in the file and in what holds them (GDCM allocates
+/// what an element's length declares) (volume_payload.cpp).
+void check_dicom_file(const std::string& dir, const std::string& file);
+
 /// The lower-case file name, for extension tests.
 [[nodiscard]] inline std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });

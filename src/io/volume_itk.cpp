@@ -173,6 +173,11 @@ std::vector<double> dicom_numbers(const std::string& s) {
 }
 
 core::Volume load_dicom(const std::string& dir) {
+  // Every file's structure first: GDCM allocates what a damaged element length declares.
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir, ec))
+    if (entry.is_regular_file(ec)) check_dicom_file(dir, entry.path().string());
+  if (ec) fail(dir, "DICOM: cannot list the folder: " + ec.message());
   const Quiet quiet;
   auto names = itk::GDCMSeriesFileNames::New();
   std::vector<std::string> files;

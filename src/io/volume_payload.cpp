@@ -545,4 +545,133 @@ void check_inr(const std::string& path) {
   if (total != need) fail(path, "compressed data truncated (" + std::to_string(total) + " bytes inflated, " + std::to_string(need) + " expected)");
 }
 
+namespace {
+
+// The data elements of a DICOM Part 10 file, walked without reading their values (dicom_file).
+class DicomWalk {
+ public:
+  DicomWalk(const std::string& dir, const std::string& file) : dir_(dir), file_(file), in_(file, std::ios::binary) {
+    std::error_code ec;
+    size_ = fs::file_size(file, ec);
+    if (ec || !in_) bad("cannot be read");
+  }
+
+  void run() {
+    char magic[4] = {};
+    if (size_ < 132 || !in_.seekg(128) || !in_.read(magic, 4) || std::memcmp(magic, "DICM", 4) != 0)
+      bad("is not a DICOM file (no DICM marker after the 128-byte preamble; a DICOM folder holds DICOM files only)");
+    elements(132, size_, false, 0, false);
+  }
+
+ private:
+  [[noreturn]] void bad(const std::string& what) const { fail(dir_, "DICOM: '" + fs::path(file_).filename().string() + "' " + what); }
+
+  std::uint32_t word(std::uint64_t at, int bytes, bool big) {
+    unsigned char b[4] = {};
+    in_.clear();
+    if (at + std::uint64_t(bytes) > size_ || !in_.seekg(std::streamoff(at)) || !in_.read(reinterpret_cast<char*>(b), bytes)) bad("is truncated inside an element header");
+    std::uint32_t x = 0;
+    for (int i = 0; i < bytes; ++i) x |= std::uint32_t(b[big ? bytes - 1 - i : i]) << (8 * i);
+    return x;
+  }
+
+  static std::string tag_name(std::uint32_t g, std::uint32_t e) {
+    char t[16];
+    std::snprintf(t, sizeof t, "(%04X,%04X)", g, e);
+    return t;
+  }
+
+  // Elements from `at` to `end`; `until_delimiter`: an undefined length, closed by an item or
+  // sequence delimiter (whose position + 8 is returned). `fragments`: encapsulated pixel data,
+  // items whose contents are not elements.
+  std::uint64_t elements(std::uint64_t at, std::uint64_t end, bool until_delimiter, int depth, bool fragments) {
+    if (depth > 32) bad("nests sequences more than 32 deep");
+    constexpr std::uint32_t kUndefined = 0xFFFFFFFFu;
+    while (at < end) {
+      if (end - at < 8) bad("is truncated inside an element header");
+      const bool meta_now = at < meta_end_ || (depth == 0 && word(at, 2, false) == 0x0002);
+      const bool big = big_ && !meta_now;
+      const std::uint32_t g = word(at, 2, big), e = word(at + 2, 2, big);
+      if (depth == 0 && g != 0x0002 && !syntax_set_) set_syntax();
+      if (g == 0xFFFE) {  // item, item delimiter, sequence delimiter: no VR, a 4-byte length
+        const std::uint32_t len = word(at + 4, 4, big);
+        if (e == 0xE00D || e == 0xE0DD) {
+          if (len != 0) bad("has a delimiter with a non-zero length");
+          if (!until_delimiter) bad("has a delimiter outside an undefined-length sequence or item");
+          return at + 8;
+        }
+        if (e != 0xE000) bad("has an unknown item tag " + tag_name(g, e));
+        if (len == kUndefined) {
+          if (fragments) bad("has a pixel data fragment of undefined length");
+          at = elements(at + 8, end, true, depth + 1, false);
+        } else {
+          if (at + 8 + len > end) bad("has an item of " + std::to_string(len) + " bytes that runs past what holds it");
+          if (!fragments) elements(at + 8, at + 8 + len, false, depth + 1, false);
+          at += 8 + std::uint64_t(len);
+        }
+        continue;
+      }
+      const bool explicit_vr = meta_now || !implicit_;
+      std::uint64_t header = 8;
+      std::uint32_t len = 0;
+      std::string vr;
+      if (explicit_vr) {
+        const std::uint32_t v = word(at + 4, 2, false);
+        vr = {char(v & 0xFF), char(v >> 8)};
+        if (!std::isupper(static_cast<unsigned char>(vr[0])) || !std::isupper(static_cast<unsigned char>(vr[1])))
+          bad("has an element " + tag_name(g, e) + " without a value representation (damaged)");
+        static const std::set<std::string> kLong = {"OB", "OD", "OF", "OL", "OV", "OW", "SQ", "SV", "UC", "UN", "UR", "UT", "UV"};
+        if (kLong.count(vr)) {
+          len = word(at + 8, 4, big);
+          header = 12;
+        } else {
+          len = word(at + 6, 2, big);
+        }
+      } else {
+        len = word(at + 4, 4, big);
+      }
+      if (len == kUndefined) {
+        if (explicit_vr && vr != "SQ" && vr != "OB" && vr != "OW" && vr != "UN")
+          bad("gives " + tag_name(g, e) + " (" + vr + ") an undefined length");
+        const bool pixels = g == 0x7FE0 && e == 0x0010 && vr != "SQ";
+        at = elements(at + header, end, true, depth + 1, pixels);
+        continue;
+      }
+      if (at + header + len > end)
+        bad("has an element " + tag_name(g, e) + " of " + std::to_string(len) + " bytes that runs past the end of the file or of what holds it (damaged)");
+      if (vr == "SQ") elements(at + header, at + header + len, false, depth + 1, false);
+      if (g == 0x0002 && e == 0x0000 && depth == 0 && len == 4) meta_end_ = at + header + len + word(at + header, 4, false);
+      if (g == 0x0002 && e == 0x0010 && depth == 0) {
+        std::string uid(len, '\0');
+        in_.clear();
+        in_.seekg(std::streamoff(at + header));
+        in_.read(uid.data(), std::streamsize(len));
+        while (!uid.empty() && (uid.back() == '\0' || uid.back() == ' ')) uid.pop_back();
+        syntax_ = uid;
+      }
+      at += header + std::uint64_t(len);
+    }
+    if (until_delimiter) bad("ends inside a sequence or item of undefined length (truncated)");
+    return at;
+  }
+
+  void set_syntax() {
+    syntax_set_ = true;
+    if (syntax_.empty()) bad("has no transfer syntax (0002,0010)");
+    if (syntax_ == "1.2.840.10008.1.2.1.99") bad("is deflated (transfer syntax 1.2.840.10008.1.2.1.99): not supported");
+    implicit_ = syntax_ == "1.2.840.10008.1.2";
+    big_ = syntax_ == "1.2.840.10008.1.2.2";
+  }
+
+  std::string dir_, file_;
+  std::ifstream in_;
+  std::uint64_t size_ = 0, meta_end_ = 0;
+  std::string syntax_;
+  bool syntax_set_ = false, implicit_ = false, big_ = false;
+};
+
+}  // namespace
+
+void check_dicom_file(const std::string& dir, const std::string& file) { DicomWalk(dir, file).run(); }
+
 }  // namespace usvs::io::detail

@@ -79,6 +79,8 @@ void check_inr(const std::string& path);
 /// elements, sequences and items all fit in the file and in what holds them (GDCM allocates
 /// what an element's length declares) (volume_payload.cpp).
 void check_dicom_file(const std::string& dir, const std::string& file);
+/// Whether `file` has the DICM marker of a DICOM Part 10 file after its 128-byte preamble.
+[[nodiscard]] bool is_dicom_part10(const std::string& file);
 
 /// The lower-case file name, for extension tests.
 [[nodiscard]] inline std::string lower(std::string s) {

@@ -173,11 +173,19 @@ std::vector<double> dicom_numbers(const std::string& s) {
 }
 
 core::Volume load_dicom(const std::string& dir) {
-  // Every file's structure first: GDCM allocates what a damaged element length declares.
+  // Every file's structure first: GDCM allocates what a damaged element length declares. A
+  // folder without any DICOM file has no series; one with other files too is refused (GDCM
+  // would parse them as DICOM).
   std::error_code ec;
+  std::vector<std::string> all, part10;
   for (const auto& entry : fs::directory_iterator(dir, ec))
-    if (entry.is_regular_file(ec)) check_dicom_file(dir, entry.path().string());
+    if (entry.is_regular_file(ec)) {
+      all.push_back(entry.path().string());
+      if (is_dicom_part10(all.back())) part10.push_back(all.back());
+    }
   if (ec) fail(dir, "DICOM: cannot list the folder: " + ec.message());
+  if (part10.empty()) fail(dir, "DICOM: no DICOM series in the folder (no DICOM file: no DICM marker after a 128-byte preamble)");
+  for (const auto& f : all) check_dicom_file(dir, f);
   const Quiet quiet;
   auto names = itk::GDCMSeriesFileNames::New();
   std::vector<std::string> files;

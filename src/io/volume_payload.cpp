@@ -674,4 +674,10 @@ class DicomWalk {
 
 void check_dicom_file(const std::string& dir, const std::string& file) { DicomWalk(dir, file).run(); }
 
+bool is_dicom_part10(const std::string& file) {
+  std::ifstream in(file, std::ios::binary);
+  char magic[4] = {};
+  return in.seekg(128) && in.read(magic, 4) && std::memcmp(magic, "DICM", 4) == 0;
+}
+
 }  // namespace usvs::io::detail

@@ -133,6 +133,7 @@ case_with case_open_preop.json '{ "preop": {"mesh": "open.off"}, "intraop": {"me
 case_with case_no_volume_file.json '{ "preop": {"volume": "nowhere.mha", "iso": 1}, "intraop": {"mesh": "oct.off", "probe_pose": [0,0,0,0,0,0]}, "init": [0,0,0,0,0,0] }'
 case_with case_no_image_file.json '{ "preop": {"mesh": "oct.off"}, "intraop": {"images": [{"plane": "US0", "file": "a.png", "spacing": [0.3, 0.3], "origin": [0, 0]}, {"plane": "US1", "file": "b.png", "spacing": [0.3, 0.3], "origin": [0, 0]}, {"plane": "US2", "file": "c.png", "spacing": [0.3, 0.3], "origin": [0, 0]}], "iso": 100}, "init": [0,0,0,0,0,0] }'
 case_with case_intraop_misses.json '{ "preop": {"mesh": "oct.off"}, "intraop": {"mesh": "oct.off", "probe_pose": [500,0,0,0,0,0]}, "init": [0,0,0,0,0,0] }'
+case_with case_pose_out_of_range.json "{ $ideal, \"init\": [1.5, 2, 3, 12, 20, 30], \"truth\": [1, 2, 3, 10, 20, 1e308] }"
 printf '{ "preop": ' > case_not_json.json
 bad register_missing_case register no_such_case.json
 bad register_not_json register case_not_json.json
@@ -144,6 +145,7 @@ bad register_open_preop register case_open_preop.json
 bad register_no_volume_file register case_no_volume_file.json
 bad register_no_image_file register case_no_image_file.json
 bad register_intraop_misses register case_intraop_misses.json
+bad register_pose_out_of_range register case_pose_out_of_range.json
 bad register_bad_method register case_ok.json --method=bogus
 bad study_bad_method study --mesh oct.off --methods=bogus
 bad study_open_mesh study --mesh open.off

@@ -83,8 +83,11 @@ struct Reader {
       if (!v.is_array()) fail("'" + name + "' must be 6 numbers (tx,ty,tz mm, rx,ry,rz deg) or a 4x4 matrix");
       take(v);
       if (x.size() != 6 && x.size() != 16) fail("'" + name + "' must be 6 numbers or 16 (4x4), not " + std::to_string(x.size()));
-      for (double d : x)
+      for (double d : x) {
         if (!std::isfinite(d)) fail("'" + name + "' has a number that is not finite");
+        // As core::parse_pose: translations and angles beyond 1e6 (mm, degrees) are not poses.
+        if (std::abs(d) > 1e6) fail("'" + name + "' has a number out of range (|x| > 1e6)");
+      }
       if (x.size() == 6) return core::pose_from_vector(core::Vector6d(x.data()));
       Eigen::Matrix4d M;
       for (int i = 0; i < 16; ++i) M(i / 4, i % 4) = x[i];

@@ -52,7 +52,12 @@ void run(const MeshArgs& a) {
   o.facet_size_mm = a.facet_size > 0 ? a.facet_size : segmentation::default_facet_size(v);
   o.facet_distance_mm = a.facet_distance > 0 ? a.facet_distance : segmentation::default_facet_distance(v, o.facet_size_mm);
   const auto t_mesh = std::chrono::steady_clock::now();
-  const core::TriMesh all = segmentation::volume_to_mesh(v, o, say);
+  core::TriMesh all;
+  try {
+    all = segmentation::volume_to_mesh(v, o, say);
+  } catch (const core::InputError& e) {  // name the volume: "volume 'V': volume_to_mesh: ..."
+    throw core::InputError("volume '" + a.volume + "': " + e.what());
+  }
   const double mesh_ms = ms_since(t_mesh);
   segmentation::PiecesReport pr;
   const core::TriMesh m = segmentation::keep_pieces(all, keep, &pr);

@@ -7,14 +7,8 @@ cd "$(dirname "$0")/.."
 usvs=build/bin/usvs
 dir=build/liver
 mkdir -p "$dir/cases"
-if [ ! -f "$dir/liver.inr.gz" ]; then
-  tmp=$(mktemp -d)
-  (cd "$tmp" && apt-get download libcgal-demo >/dev/null 2>&1 && dpkg-deb -x libcgal-demo_*.deb x &&
-     tar xzf x/usr/share/doc/libcgal-dev/data.tar.gz data/images/liver.inr.gz)
-  mv "$tmp/data/images/liver.inr.gz" "$dir/"
-  rm -rf "$tmp"
-fi
-[ -f "$dir/liver.ply" ] || "$usvs" mesh --volume "$dir/liver.inr.gz" --iso 50 --facet-size 3 --out "$dir/liver.ply" >/dev/null
+liver=$(bash scripts/fetch-liver.sh)
+[ -f "$dir/liver.ply" ] || "$usvs" mesh --volume "$liver" --iso 50 --facet-size 3 --out "$dir/liver.ply" >/dev/null
 fov='fan:0,-80,30,20,160'
 truth='[125, 95, 110, 20, -10, 15]'
 i=0

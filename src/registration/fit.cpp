@@ -188,7 +188,7 @@ Fit fit_sections(const std::vector<core::Section>& intraop, const std::vector<co
   const std::size_t n = std::min<std::size_t>({intraop.size(), preop.size(), 3});
   for (std::size_t i = 0; i < n; ++i) f.planes[i] = plane_fit(intraop[i], preop[i]);
   f.measured = n > 0;
-  f.gated = pixel_mm > 0;
+  f.gated = pixel_mm >= 0;
   if (f.gated) {
     f.p95_tolerance_mm = std::max(tol.min_p95_mm, tol.k_p95 * pixel_mm);
     f.min_dice = tol.min_dice;

@@ -18,8 +18,8 @@ struct PlaneFit {
   double area_intraop_mm2 = 0, area_preop_mm2 = 0, area_common_mm2 = 0;
 };
 
-/// The tolerance on image data, tied to the pixel size p: every plane within p95 <= k_p95 * p
-/// (at least min_p95_mm) and Dice >= min_dice. Exact data (a sliced mesh) is not gated.
+/// The tolerance, tied to the pixel size p: every plane within p95 <= k_p95 * p (at least
+/// min_p95_mm) and Dice >= min_dice. Exact data (a sliced mesh) has p = 0: p95 <= min_p95_mm.
 struct FitTolerance {
   double k_p95 = 4;
   double min_p95_mm = 1.0;
@@ -33,7 +33,7 @@ struct FitTolerance {
 struct Fit {
   std::array<PlaneFit, 3> planes{};
   bool measured = false;
-  bool gated = false;       ///< the tolerance applied (image data)
+  bool gated = false;       ///< the tolerance applied
   bool within = true;       ///< every plane within the tolerance (true when not gated)
   double p95_tolerance_mm = 0;
   double min_dice = 0;
@@ -48,7 +48,8 @@ struct Fit {
 /// (both empty).
 [[nodiscard]] PlaneFit plane_fit(const core::Section& intraop, const core::Section& preop, double sample_mm = 0.1);
 
-/// All planes; `pixel_mm` > 0 gates the result with `tol` (image data), 0 does not.
+/// All planes; `pixel_mm` >= 0 gates the result with `tol` (0 for exact data), a negative
+/// value does not.
 [[nodiscard]] Fit fit_sections(const std::vector<core::Section>& intraop, const std::vector<core::Section>& preop,
                                double pixel_mm, const FitTolerance& tol);
 

@@ -155,15 +155,19 @@ Status run_phase(slicing::PlaneSlicer& slicer, core::Pose& T, const Desired& des
   }
 }
 
-// One attempt from T0: the extended set first when chosen, then the paper's six.
+// One attempt from T0: the extended set first when chosen, then the paper's six. With a field
+// of view the extended set is kept to the end: the paper's six features of clipped regions can
+// be far from independent (docs/field-of-view.md, "Registration"), and six features fitted
+// exactly to image data would follow their noise along the weak directions.
 ServoResult attempt(slicing::PlaneSlicer& slicer, const core::Pose& T0, const Desired& desired, const ServoOptions& opt) {
   const features::FeatureSet paper = features::paper_features(opt.probe);
+  const bool with_fov = std::any_of(opt.fov.begin(), opt.fov.end(), [](const features::FieldOfView& w) { return !w.none(); });
   ServoResult r;
   features::View v;
   core::Pose T = T0;
   if (opt.features == FeatureChoice::extended) {
     r.status = run_phase(slicer, T, desired, features::extended_features(), paper, opt, 0, r, v);
-    if (r.status != Status::lost_section && r.status != Status::max_iterations)
+    if (r.status != Status::lost_section && r.status != Status::max_iterations && !with_fov)
       r.status = run_phase(slicer, T, desired, paper, paper, opt, 1, r, v, true);
   } else {
     r.status = run_phase(slicer, T, desired, paper, paper, opt, 0, r, v);

@@ -182,15 +182,31 @@ ServoResult attempt(slicing::PlaneSlicer& slicer, const core::Pose& T0, const De
     const features::FeatureSet used = opt.features == FeatureChoice::extended ? features::extended_features() : paper;
     const Eigen::MatrixXd L = features::interaction_full(v, used);
     const Eigen::MatrixXd N = opt.symmetry ? complement_of_roll(r.pose, *opt.symmetry) : Eigen::MatrixXd::Identity(6, 6);
-    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(L * N, Eigen::ComputeFullV);
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(L * N);
     r.singular_values = svd.singularValues();
     const int last = int(r.singular_values.size()) - 1;
-    const double smin = r.singular_values(last), smax = r.singular_values(0);
-    r.condition_number = smin > 0 ? smax / smin : std::numeric_limits<double>::infinity();
+    r.condition_number = r.singular_values(last) > 0 ? r.singular_values(0) / r.singular_values(last)
+                                                     : std::numeric_limits<double>::infinity();
     if (opt.symmetry) r.unobservable = "rotation about the object's axis of revolution";
 
-    if (!(smin > opt.observability * smax)) {
-      r.unobservable = describe_motion(N * svd.matrixV().col(last));
+    // Whether a motion is unobservable is judged in consistent units (the raw singular values
+    // mix mm and rad): every row a length (alpha rows times the plane's sqrt(area)), the
+    // rotation columns times the sections' size (the root of their mean area), so that a unit
+    // twist of any kind moves the sections' edges by about a millimetre.
+    double size = 0;
+    for (const auto& p : v.planes) size += p.features.area / double(v.planes.size());
+    size = std::sqrt(size);
+    Eigen::VectorXd row_scale = Eigen::VectorXd::Ones(L.rows());
+    for (std::size_t i = 0; i < used.size(); ++i)
+      if (used[i].feature == features::Feature::alpha) row_scale(Eigen::Index(i)) = std::sqrt(v.planes[used[i].plane].features.area);
+    core::Vector6d col_scale;
+    col_scale << 1, 1, 1, size, size, size;
+    Eigen::MatrixXd N_s = col_scale.cwiseInverse().asDiagonal() * N;  // the same twists in scaled coordinates
+    N_s = Eigen::HouseholderQR<Eigen::MatrixXd>(N_s).householderQ() * Eigen::MatrixXd::Identity(N_s.rows(), N_s.cols());
+    const Eigen::JacobiSVD<Eigen::MatrixXd> scaled(row_scale.asDiagonal() * L * col_scale.asDiagonal() * N_s, Eigen::ComputeFullV);
+    const Eigen::VectorXd sv = scaled.singularValues();
+    if (!(sv(last) > opt.observability * sv(0))) {
+      r.unobservable = describe_motion(col_scale.asDiagonal() * (N_s * scaled.matrixV().col(last)));
       // Converged, or stalled on the motion the features do not see, with all invariants matching.
       const bool match = r.invariants.front().deviation <= opt.invariant_tolerance;
       if (r.status == Status::converged || (r.status == Status::stagnated && match)) r.status = Status::unobservable;

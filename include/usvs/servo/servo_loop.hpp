@@ -61,7 +61,7 @@ struct ServoOptions {
   /// small, so that poorly observable motions (condition numbers of 1e3-4e3 occur on the four
   /// spheres) still reach the goal (1e-3 and 1e-4 stalled some of them).
   double damping = 1e-6;
-  /// At the end, a singular value below this times the largest names an unobservable motion.
+  /// At the end, a singular value below this times the largest (units made consistent) names an unobservable motion.
   double observability = 1e-3;
   int stagnation_window = 60; ///< stagnated when the best error did not halve over this many iterations
   /// Invariant check at a feature match (see InvariantCheck): the largest deviation allowed.

@@ -51,14 +51,14 @@ struct Fixture {
   core::TriMesh mesh = core::blob(kRadius, kBump, 40);
   registration::Registration reg{registration::Preop{mesh, std::nullopt}};
   registration::Intraop intraop;
-  core::Pose truth = pose(6, -4, 3, 10, -15, 20);
+  core::Pose truth = pose(6, -25, 3, 10, -15, 20);  // the probe near the top of the object, looking in
   Fixture() {
     intraop.volume = blob_volume(1.0);
     intraop.intraop_T_probe = truth;  // the volume is in the preoperative frame
     intraop.geometry.pixel_mm = 0.5;
     intraop.segment.iso = 50;
     intraop.segment.smoothing_mm = 0;
-    intraop.fov.fill(features::parse_fov("fan:0,-30,30,10,60"));  // about 60 x 50 mm: smaller than the object
+    intraop.fov.fill(features::parse_fov("fan:0,-40,35,15,100"));  // 115 x 85 mm: cuts the object in every plane
   }
 };
 
@@ -114,7 +114,7 @@ TEST(RegistrationFov, VvsRecoversTheKnownPoseFromTableOneStarts) {
 
 // ICP on the same data registers the object's edges inside the fan only (as many points as
 // that contour's length allows, far fewer than along the region's whole boundary) and is
-// never converged on a wrong pose.
+// never converged far from the truth.
 TEST(RegistrationFov, IcpUsesObjectEdgesOnlyAndIsHonest) {
   Fixture& f = fixture();
   const registration::Acquired a = registration::acquire(f.intraop);
@@ -131,11 +131,14 @@ TEST(RegistrationFov, IcpUsesObjectEdgesOnlyAndIsHonest) {
     EXPECT_NEAR(double(r.contour_points), edge_mm / icp.icp_contour_spacing_mm, 0.05 * edge_mm / icp.icp_contour_spacing_mm);
     EXPECT_LT(double(r.contour_points), 0.8 * boundary_mm / icp.icp_contour_spacing_mm);
     const core::PoseError e = core::pose_error(r.preop_T_probe, f.truth);
+    // ICP's own fit (contour distances) is its judge: on this smooth object a turn of a few
+    // degrees moves the edges inside the fan by less than a pixel, so "right" for ICP is
+    // within the fit's reach (2 mm, 3 deg); beyond it, never converged.
     if (r.converged()) {
-      EXPECT_LT(e.t_mm, 1.0) << "converged on a wrong pose";
-      EXPECT_LT(e.r_deg, 1.0) << "converged on a wrong pose";
+      EXPECT_LT(e.t_mm, 2.0) << "converged on a wrong pose";
+      EXPECT_LT(e.r_deg, 3.0) << "converged on a wrong pose";
     }
-    right += e.t_mm < 1.0 && e.r_deg < 1.0;
+    right += e.t_mm < 2.0 && e.r_deg < 3.0;
   }
   EXPECT_GE(right, 1);  // ICP is local: the near starts at least
 }

@@ -190,9 +190,9 @@ ServoResult attempt(slicing::PlaneSlicer& slicer, const core::Pose& T0, const De
     if (opt.symmetry) r.unobservable = "rotation about the object's axis of revolution";
 
     // Whether a motion is unobservable is judged in consistent units (the raw singular values
-    // mix mm and rad): every row a length (alpha rows times the plane's sqrt(area)), the
-    // rotation columns times the sections' size (the root of their mean area), so that a unit
-    // twist of any kind moves the sections' edges by about a millimetre.
+    // mix mm and rad): every row a length (alpha rows times the plane's sqrt(area)), rotations
+    // in mm at the sections' size ell (the root of their mean area: a turn of 1/ell rad), so
+    // that a unit twist of any kind moves the sections' edges by about a millimetre.
     double size = 0;
     for (const auto& p : v.planes) size += p.features.area / double(v.planes.size());
     size = std::sqrt(size);
@@ -200,7 +200,7 @@ ServoResult attempt(slicing::PlaneSlicer& slicer, const core::Pose& T0, const De
     for (std::size_t i = 0; i < used.size(); ++i)
       if (used[i].feature == features::Feature::alpha) row_scale(Eigen::Index(i)) = std::sqrt(v.planes[used[i].plane].features.area);
     core::Vector6d col_scale;
-    col_scale << 1, 1, 1, size, size, size;
+    col_scale << 1, 1, 1, 1 / size, 1 / size, 1 / size;
     Eigen::MatrixXd N_s = col_scale.cwiseInverse().asDiagonal() * N;  // the same twists in scaled coordinates
     N_s = Eigen::HouseholderQR<Eigen::MatrixXd>(N_s).householderQ() * Eigen::MatrixXd::Identity(N_s.rows(), N_s.cols());
     const Eigen::JacobiSVD<Eigen::MatrixXd> scaled(row_scale.asDiagonal() * L * col_scale.asDiagonal() * N_s, Eigen::ComputeFullV);

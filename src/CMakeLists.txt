@@ -5,7 +5,7 @@ function(usvs_stage name)
   usvs_warnings(usvs_${name})
 endfunction()
 
-usvs_stage(core core/pose.cpp core/mesh.cpp core/shapes.cpp core/volume.cpp core/output_file.cpp)
+usvs_stage(core core/pose.cpp core/mesh.cpp core/shapes.cpp core/volume.cpp core/output_file.cpp core/polygon.cpp)
 target_link_libraries(usvs_core PUBLIC Eigen3::Eigen)
 
 usvs_stage(phantoms phantoms/phantoms.cpp phantoms/mesh_union.cpp phantoms/volumes.cpp)

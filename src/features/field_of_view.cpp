@@ -56,33 +56,23 @@ double margin(const FieldOfView& w, const Eigen::Vector2d& p, Eigen::Vector2d* o
   return best;
 }
 
-// Parameters t in (0, 1) where the segment A + t d crosses a curve of W's boundary (lines of
-// the rectangle's sides and the fan's edges, the fan's circles), appended to ts.
-void crossings_with_w(const FieldOfView& w, const Eigen::Vector2d& A, const Eigen::Vector2d& d, std::vector<double>& ts) {
+// Parameters t in (0, 1) where the segment A + t d crosses a curve of W's boundary, appended to
+// ts: the line of each straight border piece (the rectangle's sides, the fan's edges) and the
+// circle of each arc (the fan's radii).
+void crossings_with_w(const std::vector<BorderPiece>& border, const Eigen::Vector2d& A, const Eigen::Vector2d& d,
+                      std::vector<double>& ts) {
   auto add = [&](double t) {
     if (t > 0 && t < 1) ts.push_back(t);
   };
-  if (w.shape == FieldOfView::Shape::rect) {
-    if (d.x() != 0) {
-      add((w.xmin - A.x()) / d.x());
-      add((w.xmax - A.x()) / d.x());
+  for (const BorderPiece& P : border) {
+    if (!P.arc) {
+      const Eigen::Vector2d e = P.b - P.a;
+      const double den = cross(e, d);
+      if (den != 0) add(-cross(e, A - P.a) / den);
+      continue;
     }
-    if (d.y() != 0) {
-      add((w.ymin - A.y()) / d.y());
-      add((w.ymax - A.y()) / d.y());
-    }
-    return;
-  }
-  const Eigen::Vector2d o(w.apex_x, w.apex_y), q = A - o;
-  for (const double t_edge : {fan_t_right(w), fan_t_left(w)}) {
-    const Eigen::Vector2d e(std::cos(t_edge), std::sin(t_edge));
-    const double den = cross(e, d);
-    if (den != 0) add(-cross(e, q) / den);
-  }
-  const double a = d.squaredNorm(), b = 2 * q.dot(d);
-  for (const double r : {w.r_min, w.r_max}) {
-    if (r <= 0) continue;
-    const double c = q.squaredNorm() - r * r, disc = b * b - 4 * a * c;
+    const Eigen::Vector2d q = A - P.centre;
+    const double a = d.squaredNorm(), b = 2 * q.dot(d), c = q.squaredNorm() - P.radius * P.radius, disc = b * b - 4 * a * c;
     if (disc < 0 || a == 0) continue;
     const double h = -0.5 * (b + std::copysign(std::sqrt(disc), b));  // stable roots h/a and c/h
     add(h / a);
@@ -299,6 +289,7 @@ ClippedSection clip(const core::Section& s, const FieldOfView& w) {
   ClippedSection r;
   r.has_normals = s.has_normals();
   bool dropped = false;
+  const std::vector<BorderPiece> border = border_of(w);
 
   // 1. The object's contour inside W: each segment cut where it crosses the boundary curves
   // of W, its pieces kept by their midpoints.
@@ -315,7 +306,7 @@ ClippedSection clip(const core::Section& s, const FieldOfView& w) {
         continue;
       }
       ts.assign({0.0, 1.0});
-      crossings_with_w(w, A, d, ts);
+      crossings_with_w(border, A, d, ts);
       std::sort(ts.begin(), ts.end());
       bool open = false;  // the last piece pushed ends where this interval starts
       for (std::size_t j = 0; j + 1 < ts.size(); ++j) {
@@ -345,7 +336,7 @@ ClippedSection clip(const core::Section& s, const FieldOfView& w) {
   // 2. The image border inside S: each piece of ∂W cut where it crosses S, kept where its
   // midpoint is strictly inside S (nonzero winding: holes excluded).
   std::vector<double> us;
-  for (const BorderPiece& P : border_of(w)) {
+  for (const BorderPiece& P : border) {
     us.assign({0.0, 1.0});
     crossings_with_s(P, s, us);
     std::sort(us.begin(), us.end());

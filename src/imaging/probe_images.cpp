@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "usvs/core/errors.hpp"
+#include "usvs/core/polygon.hpp"
 
 namespace usvs::imaging {
 
@@ -74,15 +75,6 @@ double threshold_of(const cv::Mat& m, const SegmentOptions& o) {
   return lo + (t8 + 0.5) * (hi - lo) / 255.0;
 }
 
-double signed_area(const std::vector<Eigen::Vector2d>& p) {
-  double a = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const auto& q = p[i];
-    const auto& r = p[(i + 1) % p.size()];
-    a += q.x() * r.y() - r.x() * q.y();
-  }
-  return a / 2;
-}
 }  // namespace
 
 core::Section segment(const PlaneImage& img, const SegmentOptions& o, double* threshold_used, Dropped* dropped) {
@@ -150,23 +142,13 @@ core::Section segment(const PlaneImage& img, const SegmentOptions& o, double* th
   return keep_pieces(std::move(loops), o.min_area_fraction, dropped);
 }
 
-namespace {
-bool inside(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) {
-  bool in = false;
-  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++)
-    if ((poly[i].y() > p.y()) != (poly[j].y() > p.y()) &&
-        p.x() < (poly[j].x() - poly[i].x()) * (p.y() - poly[i].y()) / (poly[j].y() - poly[i].y()) + poly[i].x())
-      in = !in;
-  return in;
-}
-}  // namespace
 
 core::Section keep_pieces(std::vector<core::Loop> loops, double min_fraction, Dropped* dropped) {
   // Pieces: each outer loop (counter-clockwise) with the holes (clockwise) whose nearest
   // enclosing outer loop it is. Marching-squares loops never cross, so one vertex decides.
   const std::size_t n = loops.size();
   std::vector<double> area(n);
-  for (std::size_t i = 0; i < n; ++i) area[i] = signed_area(loops[i].points);
+  for (std::size_t i = 0; i < n; ++i) area[i] = core::signed_area(loops[i].points);
   std::vector<int> parent(n, -1);
   std::vector<double> net(n, 0);
   for (std::size_t i = 0; i < n; ++i) {
@@ -176,7 +158,7 @@ core::Section keep_pieces(std::vector<core::Loop> loops, double min_fraction, Dr
     }
     for (std::size_t j = 0; j < n; ++j)
       if (area[j] > 0 && area[j] > -area[i] && (parent[i] < 0 || area[j] < area[parent[i]]) &&
-          inside(loops[j].points, loops[i].points.front()))
+          core::contains(loops[j].points, loops[i].points.front()))
         parent[i] = int(j);
     if (parent[i] >= 0) net[parent[i]] += area[i];
   }

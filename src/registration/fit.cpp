@@ -10,6 +10,8 @@
 #include <cmath>
 #include <limits>
 
+#include "usvs/core/polygon.hpp"
+
 namespace usvs::registration {
 
 namespace bg = boost::geometry;
@@ -19,31 +21,13 @@ using Point = bg::model::d2::point_xy<double>;
 using Polygon = bg::model::polygon<Point, false, false>;  // counter-clockwise outers, open rings
 using Region = bg::model::multi_polygon<Polygon>;
 
-double signed_area(const std::vector<Eigen::Vector2d>& p) {
-  double a = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const auto& q = p[i];
-    const auto& r = p[(i + 1) % p.size()];
-    a += q.x() * r.y() - r.x() * q.y();
-  }
-  return a / 2;
-}
-
-bool inside(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) {
-  bool in = false;
-  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++)
-    if ((poly[i].y() > p.y()) != (poly[j].y() > p.y()) &&
-        p.x() < (poly[j].x() - poly[i].x()) * (p.y() - poly[i].y()) / (poly[j].y() - poly[i].y()) + poly[i].x())
-      in = !in;
-  return in;
-}
 
 // The region of a section: each counter-clockwise loop a polygon, each clockwise loop a hole
 // of the smallest outer loop that encloses it (conventions.md's orientation).
 Region region_of(const core::Section& s) {
   const std::size_t n = s.loops.size();
   std::vector<double> a(n);
-  for (std::size_t i = 0; i < n; ++i) a[i] = signed_area(s.loops[i].points);
+  for (std::size_t i = 0; i < n; ++i) a[i] = core::signed_area(s.loops[i].points);
   Region r;
   std::vector<int> index(n, -1);
   auto ring = [](const core::Loop& l) {
@@ -61,7 +45,7 @@ Region region_of(const core::Section& s) {
     if (a[i] >= 0 || s.loops[i].points.size() < 3) continue;
     int parent = -1;
     for (std::size_t j = 0; j < n; ++j)
-      if (index[j] >= 0 && a[j] > -a[i] && (parent < 0 || a[j] < a[parent]) && inside(s.loops[j].points, s.loops[i].points.front()))
+      if (index[j] >= 0 && a[j] > -a[i] && (parent < 0 || a[j] < a[parent]) && core::contains(s.loops[j].points, s.loops[i].points.front()))
         parent = int(j);
     if (parent >= 0) r[index[parent]].inners().push_back(ring(s.loops[i]));
   }
@@ -70,7 +54,7 @@ Region region_of(const core::Section& s) {
 
 double net_area(const core::Section& s) {
   double a = 0;
-  for (const auto& l : s.loops) a += signed_area(l.points);
+  for (const auto& l : s.loops) a += core::signed_area(l.points);
   return a;
 }
 

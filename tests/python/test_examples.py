@@ -20,6 +20,9 @@ TIMINGS = {"prepare_ms", "time_ms", "fit_ms", "ms_per_iteration", "preop_mesh_ms
 # Cases too slow for the test suite (more than 30 s for `usvs register`), with their measured time.
 SLOW = {}
 
+# Cases on data that are fetched, not shipped (examples/README.md): run when the files are there.
+FETCHED = {"examples/liver/": ["build/data/liver.inr.gz", "build/liver_iso50.ply"]}  # scripts/fetch-liver.sh, examples/liver/mesh.sh
+
 CASES = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "examples").rglob("*.json"))
 
 
@@ -54,6 +57,10 @@ def test_examples_are_found():
 def test_register_case_is_usvs_register_json(case):
     if case in SLOW:
         pytest.skip(f"{case}: {SLOW[case]}")
+    for prefix, files in FETCHED.items():
+        missing = [f for f in files if case.startswith(prefix) and not (ROOT / f).exists()]
+        if missing:
+            pytest.skip(f"{case}: needs {', '.join(missing)}")
     path = str(ROOT / case)  # the document names the case as it was given
     # The command line runs beside the module (two cores: half the time).
     proc = subprocess.Popen([cli_path(), "register", path, "--json"], cwd=ROOT, stdout=subprocess.PIPE,

@@ -343,7 +343,7 @@ TEST(Fit, PoseUncertaintyBoundsTheMoveOfAMovedContour) {
     std::array<double, 3> s{};
     s[std::size_t(i)] = sigma;
     const registration::PoseUncertainty u =
-        registration::pose_uncertainty(at, exact.sections, s, features::paper_features(features::ProbeKind::multi));
+        registration::pose_uncertainty(at, truth, exact.sections, s, features::paper_features(features::ProbeKind::multi));
     double largest = 0;
     for (int field = 0; field < 3; ++field) {
       registration::Acquired a = exact;

@@ -6,23 +6,25 @@
 
 namespace usvs::registration {
 
-PoseUncertainty pose_uncertainty(const features::View& at_T_reg, const std::vector<core::Section>& intraop,
+PoseUncertainty pose_uncertainty(const features::View& at_T_reg, const core::Pose& T_reg, const std::vector<core::Section>& intraop,
                                  const std::array<double, 3>& sigma_mm, const features::FeatureSet& set, const features::ProbeFov& fov,
-                                 double observability) {
+                                 const std::optional<Axis>& symmetry) {
   PoseUncertainty u;
   const int planes = int(at_T_reg.planes.size());
   if (planes == 0 || int(intraop.size()) < planes) return u;
-  // Pose change per feature change: the pseudo-inverse of the interaction matrix at T_reg,
-  // motions below `observability` times the largest singular value left out (they are the
-  // unobservable ones, reported apart).
+  // Pose change per feature change: N (L N)^+, L the interaction matrix at T_reg and N the
+  // twists it is asked about (all, or those orthogonal to the roll of a body of revolution).
+  // Weakly observable motions are kept: contour errors move the pose most along them.
   const Eigen::MatrixXd L = features::interaction_full(at_T_reg, set);
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(L, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  const Eigen::MatrixXd N = symmetry ? servo::complement_of_roll(T_reg, *symmetry) : Eigen::MatrixXd::Identity(6, 6);
+  if (!L.allFinite()) return u;
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(L * N, Eigen::ComputeThinU | Eigen::ComputeThinV);
   const Eigen::VectorXd sv = svd.singularValues();
-  if (sv.size() == 0 || !(sv(0) > 0) || !sv.allFinite()) return u;
+  if (sv.size() == 0 || !(sv(0) > 0)) return u;
   Eigen::VectorXd inv = Eigen::VectorXd::Zero(sv.size());
   for (int k = 0; k < sv.size(); ++k)
-    if (sv(k) > observability * sv(0)) inv(k) = 1 / sv(k);
-  const Eigen::MatrixXd L_pinv = svd.matrixV() * inv.asDiagonal() * svd.matrixU().transpose();
+    if (sv(k) > 1e-12 * sv(0)) inv(k) = 1 / sv(k);  // numerically null only
+  const Eigen::MatrixXd L_pinv = N * svd.matrixV() * inv.asDiagonal() * svd.matrixU().transpose();
 
   std::vector<core::Section> moved(intraop.begin(), intraop.begin() + planes);
   features::View view;

@@ -81,10 +81,6 @@ std::vector<InvariantCheck> check_invariants(const features::View& v, const feat
 }
 }  // namespace
 
-namespace {
-// An orthonormal basis (6 x 5) of the twists orthogonal to the probe's roll about the
-// object's axis of revolution: rotation a about the line through c, both in the probe frame,
-// is the twist (c x a, a).
 Eigen::MatrixXd complement_of_roll(const core::Pose& T, const RevolutionAxis& axis) {
   const Eigen::Vector3d c = T.inverse() * axis.centre, a = T.linear().transpose() * axis.direction.normalized();
   core::Vector6d roll;
@@ -92,6 +88,8 @@ Eigen::MatrixXd complement_of_roll(const core::Pose& T, const RevolutionAxis& ax
   const Eigen::HouseholderQR<Eigen::MatrixXd> qr(Eigen::MatrixXd(roll.normalized()));
   return Eigen::MatrixXd(qr.householderQ()).rightCols(5);
 }
+
+namespace {
 
 // One run of eq. (1) with one feature set from T, appending to r.history (the paper's features
 // are recorded whatever the set). Leaves T at the last pose where every plane cut the object

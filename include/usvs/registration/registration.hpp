@@ -70,14 +70,15 @@ using Axis = servo::RevolutionAxis;
 /// normals by any displacement field of RMS sigma_mm[i] along the contour, to first order
 /// (L^+ J d: L the interaction matrix at T_reg, J the features' derivative by each contour
 /// vertex's normal displacement, central differences), the planes combined in quadrature.
-/// Motions below `observability` times the largest singular value of L are left out (the
-/// unobservable ones, reported apart). docs/registration.md, "The fit measure".
+/// With `symmetry` the roll about the axis is left out (it is unobservable, reported apart).
+/// docs/registration.md, "The fit measure".
 struct PoseUncertainty {
   double t_mm = 0, r_deg = 0;
 };
-[[nodiscard]] PoseUncertainty pose_uncertainty(const features::View& at_T_reg, const std::vector<core::Section>& intraop,
-                                               const std::array<double, 3>& sigma_mm, const features::FeatureSet& set,
-                                               const features::ProbeFov& fov = {}, double observability = 1e-3);
+[[nodiscard]] PoseUncertainty pose_uncertainty(const features::View& at_T_reg, const core::Pose& T_reg,
+                                               const std::vector<core::Section>& intraop, const std::array<double, 3>& sigma_mm,
+                                               const features::FeatureSet& set, const features::ProbeFov& fov = {},
+                                               const std::optional<Axis>& symmetry = {});
 
 // ---------------------------------------------------------------------------------------------
 // The front door.

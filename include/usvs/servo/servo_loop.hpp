@@ -44,6 +44,11 @@ struct RevolutionAxis {
   Eigen::Vector3d centre, direction;
 };
 
+/// An orthonormal basis (6 x 5) of the probe twists orthogonal to its roll about the object's
+/// axis of revolution at O_T_P: rotation a about the line through c, both in the probe frame,
+/// is the twist (c x a, a).
+[[nodiscard]] Eigen::MatrixXd complement_of_roll(const core::Pose& O_T_P, const RevolutionAxis& axis);
+
 struct ServoOptions {
   features::ProbeKind probe = features::ProbeKind::multi;
   MatrixKind matrix = MatrixKind::full;

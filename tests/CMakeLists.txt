@@ -47,6 +47,7 @@ usvs_test(test_front_door usvs_registration usvs_imaging usvs_phantoms nlohmann_
 if(TARGET usvs)
   target_compile_definitions(test_front_door PRIVATE USVS_BINARY="$<TARGET_FILE:usvs>")
 endif()
+usvs_test(test_settings usvs_registration)
 usvs_test(test_segmentation usvs_io usvs_segmentation)
 usvs_test(test_registration_fov usvs_registration usvs_imaging)
 # usvs mesh leaves nothing in the working directory, on success or failure (docs/cli.md).

@@ -27,38 +27,23 @@ struct RegisterArgs {
   bool json = false;
 };
 
+// The flags given, as changes to the method's preset (the library applies and checks them).
 registration::Settings settings_of(const RegisterArgs& a) {
-  registration::Settings s = registration::preset(a.method);
-  if (s.method == registration::Method::vvs) {
-    servo::ServoOptions& o = s.servo;
-    if (a.matrix) {
-      if (*a.matrix != "full" && *a.matrix != "simplified") throw core::InputError("--matrix must be full or simplified");
-      o.matrix = *a.matrix == "full" ? servo::MatrixKind::full : servo::MatrixKind::simplified;
-      if (!a.features) o.features = *a.matrix == "full" ? servo::FeatureChoice::extended : servo::FeatureChoice::paper;
-    }
-    if (a.features) {
-      if (*a.features != "paper" && *a.features != "extended") throw core::InputError("--features must be paper or extended");
-      o.features = *a.features == "paper" ? servo::FeatureChoice::paper : servo::FeatureChoice::extended;
-    }
-    if (o.features == servo::FeatureChoice::extended && o.matrix == servo::MatrixKind::simplified)
-      throw core::InputError("--features extended needs --matrix full (the simplified matrix has no rows for the areas)");
-    check_restarts(a.restart);
-    if (a.restart.restarts) o.restarts = *a.restart.restarts;
-    if (a.sub->count("--search")) o.search_samples = a.restart.search;
-    if (a.sub->count("--search-mm")) o.search_mm = a.restart.search_mm;
-    if (a.sub->count("--search-deg")) o.search_deg = a.restart.search_deg;
-    if (a.sub->count("--restart-mm")) o.restart_mm = a.restart.restart_mm;
-    if (a.sub->count("--restart-deg")) o.restart_deg = a.restart.restart_deg;
-    if (a.gain) o.gain = *a.gain;
-    if (a.max_iter) o.max_iterations = *a.max_iter;
-    if (!(o.gain > 0) || o.max_iterations < 0) throw core::InputError("--gain must be > 0 and --max-iter >= 0");
-    s.invariant_tolerance = a.invariant_tolerance;
-    s.residual_tolerance = a.residual_tolerance;
-  } else {
-    if (a.max_iter) s.icp.max_iterations = *a.max_iter;
-    if (s.icp.max_iterations < 1) throw core::InputError("--max-iter must be >= 1 for ICP");
-  }
-  return s;
+  registration::SettingsChanges c;
+  c.matrix = a.matrix;
+  c.features = a.features;
+  c.max_iterations = a.max_iter;
+  c.gain = a.gain;
+  c.restarts = a.restart.restarts;
+  auto given = [&](const char* flag, auto value) { return a.sub->count(flag) ? std::optional(value) : std::nullopt; };
+  c.search_samples = given("--search", a.restart.search);
+  c.search_mm = given("--search-mm", a.restart.search_mm);
+  c.search_deg = given("--search-deg", a.restart.search_deg);
+  c.restart_mm = given("--restart-mm", a.restart.restart_mm);
+  c.restart_deg = given("--restart-deg", a.restart.restart_deg);
+  c.invariant_tolerance = a.invariant_tolerance;
+  c.residual_tolerance = a.residual_tolerance;
+  return registration::settings_for(a.method, c);
 }
 
 void progress(const std::string& s) { std::fprintf(stderr, "register: %s\n", s.c_str()); }

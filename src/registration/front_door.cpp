@@ -76,6 +76,43 @@ Settings preset(std::string_view name) {
   throw core::InputError("unknown method '" + std::string(name) + "' (vvs, " + names + ")");
 }
 
+Settings settings_for(std::string_view method, const SettingsChanges& c) {
+  Settings s = preset(method);
+  for (const std::optional<double>& x : {c.search_mm, c.search_deg, c.restart_mm, c.restart_deg})
+    if (x && !(*x >= 0)) throw core::InputError("--restarts, --search, --search-mm, --search-deg, --restart-mm and --restart-deg must be >= 0");
+  if (c.restarts.value_or(0) < 0 || c.search_samples.value_or(0) < 0)
+    throw core::InputError("--restarts, --search, --search-mm, --search-deg, --restart-mm and --restart-deg must be >= 0");
+  if (s.method != Method::vvs) {
+    if (c.max_iterations) s.icp.max_iterations = *c.max_iterations;
+    if (s.icp.max_iterations < 1) throw core::InputError("--max-iter must be >= 1 for ICP");
+    return s;
+  }
+  servo::ServoOptions& o = s.servo;
+  if (c.matrix) {
+    if (*c.matrix != "full" && *c.matrix != "simplified") throw core::InputError("--matrix must be full or simplified");
+    o.matrix = *c.matrix == "full" ? servo::MatrixKind::full : servo::MatrixKind::simplified;
+    if (!c.features) o.features = *c.matrix == "full" ? servo::FeatureChoice::extended : servo::FeatureChoice::paper;
+  }
+  if (c.features) {
+    if (*c.features != "paper" && *c.features != "extended") throw core::InputError("--features must be paper or extended");
+    o.features = *c.features == "paper" ? servo::FeatureChoice::paper : servo::FeatureChoice::extended;
+  }
+  if (o.features == servo::FeatureChoice::extended && o.matrix == servo::MatrixKind::simplified)
+    throw core::InputError("--features extended needs --matrix full (the simplified matrix has no rows for the areas)");
+  if (c.restarts) o.restarts = *c.restarts;
+  if (c.search_samples) o.search_samples = *c.search_samples;
+  if (c.search_mm) o.search_mm = *c.search_mm;
+  if (c.search_deg) o.search_deg = *c.search_deg;
+  if (c.restart_mm) o.restart_mm = *c.restart_mm;
+  if (c.restart_deg) o.restart_deg = *c.restart_deg;
+  if (c.gain) o.gain = *c.gain;
+  if (c.max_iterations) o.max_iterations = *c.max_iterations;
+  if (!(o.gain > 0) || o.max_iterations < 0) throw core::InputError("--gain must be > 0 and --max-iter >= 0");
+  s.invariant_tolerance = c.invariant_tolerance;
+  s.residual_tolerance = c.residual_tolerance;
+  return s;
+}
+
 const char* to_string(Status s) {
   switch (s) {
     case Status::converged: return "converged";

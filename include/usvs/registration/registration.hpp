@@ -177,6 +177,23 @@ struct Settings {
 [[nodiscard]] Settings preset(std::string_view name);
 [[nodiscard]] std::vector<std::string> preset_names();
 
+/// Changes to a preset, each applied only where given: the flags of `usvs register`
+/// (docs/cli.md), whose names the error messages use.
+struct SettingsChanges {
+  std::optional<std::string> matrix;    ///< VVS: "full" or "simplified"; also sets the features
+                                        ///< to match ("extended", "paper") unless they are given
+  std::optional<std::string> features;  ///< VVS: "paper" or "extended"
+  std::optional<int> max_iterations;    ///< VVS (per attempt) and ICP
+  std::optional<double> gain;           ///< VVS: lambda of eq. 1
+  std::optional<int> restarts, search_samples;                        ///< VVS
+  std::optional<double> search_mm, search_deg, restart_mm, restart_deg;  ///< VVS
+  std::optional<double> invariant_tolerance, residual_tolerance;      ///< VVS
+};
+/// preset(method) with `changes` applied. InputError for an unknown method or value, a
+/// negative count or range, a gain <= 0, extended features with the simplified matrix, or
+/// fewer than one ICP iteration.
+[[nodiscard]] Settings settings_for(std::string_view method, const SettingsChanges& changes);
+
 /// One status for every method and entry point (docs/cli.md).
 enum class Status {
   converged,        ///< the pose is right as far as the data can tell: features, invariants and fit agree

@@ -420,18 +420,17 @@ Result Registration::run(const Acquired& intraop, const core::Pose& init, const 
   }
   if (r.fit.gated && !intraop.exact && r.status != Status::not_converged) {
     // What the data can tell: the pose change that contour errors of the measured size allow,
-    // through the features the match ended on (the paper's; the extended set through a field of
-    // view, servo_loop.cpp).
+    // through the features the match ended on (servo::final_features; the paper's for ICP).
     features::View at;
     features::observe(d.slicer, probe, r.preop_T_probe, at, true, intraop.fov);
     std::array<double, 3> sigma{};
     for (int i = 0; i < planes; ++i) sigma[std::size_t(i)] = std::isfinite(r.fit.planes[std::size_t(i)].mean_mm) ? r.fit.planes[std::size_t(i)].mean_mm : 0;
     if (at.missing < 0) {
-      const bool with_fov = std::any_of(intraop.fov.begin(), intraop.fov.end(), [](const features::FieldOfView& w) { return !w.none(); });
-      const bool extended = settings.method == Method::vvs && settings.servo.features == servo::FeatureChoice::extended && with_fov &&
-                            probe == features::ProbeKind::multi;
-      const PoseUncertainty u = pose_uncertainty(at, r.preop_T_probe, seen, sigma,
-                                                 extended ? features::extended_features() : features::paper_features(probe), intraop.fov, r.axis);
+      servo::ServoOptions used = settings.servo;
+      used.fov = intraop.fov;
+      const PoseUncertainty u =
+          pose_uncertainty(at, r.preop_T_probe, seen, sigma,
+                           settings.method == Method::vvs ? servo::final_features(used) : features::paper_features(probe), intraop.fov, r.axis);
       r.fit.uncertainty_mm = u.t_mm, r.fit.uncertainty_deg = u.r_deg;
       r.fit.within = r.fit.within && u.t_mm <= r.fit.max_uncertainty_mm && u.r_deg <= r.fit.max_uncertainty_deg;
     }

@@ -159,13 +159,13 @@ Status run_phase(slicing::PlaneSlicer& slicer, core::Pose& T, const Desired& des
 // exactly to image data would follow their noise along the weak directions.
 ServoResult attempt(slicing::PlaneSlicer& slicer, const core::Pose& T0, const Desired& desired, const ServoOptions& opt) {
   const features::FeatureSet paper = features::paper_features(opt.probe);
-  const bool with_fov = std::any_of(opt.fov.begin(), opt.fov.end(), [](const features::FieldOfView& w) { return !w.none(); });
+  const bool paper_last = final_features(opt).size() == paper.size();
   ServoResult r;
   features::View v;
   core::Pose T = T0;
   if (opt.features == FeatureChoice::extended) {
     r.status = run_phase(slicer, T, desired, features::extended_features(), paper, opt, 0, r, v);
-    if (r.status != Status::lost_section && r.status != Status::max_iterations && !with_fov)
+    if (r.status != Status::lost_section && r.status != Status::max_iterations && paper_last)
       r.status = run_phase(slicer, T, desired, paper, paper, opt, 1, r, v, true);
   } else {
     r.status = run_phase(slicer, T, desired, paper, paper, opt, 0, r, v);
@@ -305,6 +305,11 @@ ServoResult servo(slicing::PlaneSlicer& slicer, const core::Pose& T0, const Desi
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count();
   res.ms_per_iteration = ms / std::max(1, total);
   return res;
+}
+
+features::FeatureSet final_features(const ServoOptions& opt) {
+  const bool with_fov = std::any_of(opt.fov.begin(), opt.fov.end(), [](const features::FieldOfView& w) { return !w.none(); });
+  return opt.features == FeatureChoice::extended && with_fov ? features::extended_features() : features::paper_features(opt.probe);
 }
 
 }  // namespace usvs::servo

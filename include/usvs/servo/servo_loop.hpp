@@ -91,6 +91,10 @@ struct ServoOptions {
   features::ProbeFov fov{};
 };
 
+/// The features a match ends on: the extended set for FeatureChoice::extended through a field
+/// of view (kept to the end there), else the paper's six (servo_loop.cpp, attempt).
+[[nodiscard]] features::FeatureSet final_features(const ServoOptions& opt);
+
 /// One iteration, always with the paper's features (whatever the law used).
 struct Iteration {
   int k = 0;

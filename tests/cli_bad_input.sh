@@ -204,6 +204,8 @@ said file_off_face_extra_numbers_off "face 3 has 3 colour numbers"
 said file_off_negative_edge_count_off "bad counts line"
 said file_off_vertex_extra_numbers_off "vertex 2 has 5 numbers"
 said file_ply_bad_version_ply "version 1.0 expected"
+said file_ply_int_coordinate_ply "vertex property y is not a float or double"
+said file_nii_nan_sform_nii "the sform holds a value that is not finite"
 [ "${#bad_cases[@]}" -ge 35 ] || fail "only ${#bad_cases[@]} bad-input cases ran"
 
 if [ "$failures" -ne 0 ]; then

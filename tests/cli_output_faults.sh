@@ -37,8 +37,8 @@ check() {
   echo "$last" | grep -Eq "$pattern" || fail "$name: the error does not say '$pattern': $last"
   local d
   for d in "$@"; do
-    if [ -n "$(find "$d" -name '.tmp-*' -o -name '*.tmp' -o -name '.usvs-tmp-*' 2>/dev/null)" ]; then
-      fail "$name: temporaries left: $(find "$d" -name '.tmp-*' -o -name '*.tmp' -o -name '.usvs-tmp-*')"
+    if [ -n "$(find "$d" -name '.tmp-*' -o -name '*.tmp' 2>/dev/null)" ]; then
+      fail "$name: temporaries left: $(find "$d" -name '.tmp-*' -o -name '*.tmp')"
     fi
   done
   [ "$failures" = "$before" ] && echo "ok   $name: $last"
@@ -99,7 +99,7 @@ if unshare -m true 2> /dev/null; then
     run full_nii phantom --volume ct --out full_nii/ct.nii
     run full_mhd phantom --volume ct --out full_mhd/ct.mhd
     ls -A full_ply full_off full_mesh full_mha full_nii full_mhd > full.list
-    find full_* -name ".tmp-*" -o -name "*.tmp" -o -name ".usvs-tmp-*" > full.temps
+    find full_* -name ".tmp-*" -o -name "*.tmp" > full.temps
   ' "$usvs" "$egg" "$src/volumes/egg_ct.mha"
   [ $? = 9 ] && fail "tmpfs mounts failed"
   check ro_mesh 2 "cannot write 'ro/egg.ply': Read-only file system" .

@@ -113,3 +113,21 @@ TEST(OutputFile, ATemporaryIsRemovedWithoutCommitOrOnInterruption) {
   EXPECT_THROW(c.commit(), core::InputError);
   EXPECT_EQ(entries(d), 1u);
 }
+
+TEST(OutputFile, ATempFolderIsRemovedWithWhatItHoldsWhenDoneOrOnInterruption) {
+  const fs::path d = scratch("folders");
+  const std::string path = (d / "v.mhd").string();
+  {
+    const core::TempFolder tmp(path);
+    EXPECT_EQ(fs::path(tmp.path()).parent_path(), d);
+    std::ofstream(fs::path(tmp.path()) / "v.raw") << "partial";
+    EXPECT_EQ(entries(d), 1u);
+  }
+  EXPECT_EQ(entries(d), 0u);
+
+  const core::TempFolder tmp(path);  // a .mhd write interrupted: the folder goes, its files too
+  std::ofstream(fs::path(tmp.path()) / "v.raw") << "partial";
+  std::ofstream(fs::path(tmp.path()) / "v.mhd") << "partial";
+  core::remove_unfinished_outputs();
+  EXPECT_EQ(entries(d), 0u);
+}

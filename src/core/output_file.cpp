@@ -86,6 +86,20 @@ void write_file(const std::string& path, const std::function<void(std::ostream&)
   write_file(path, s.view());
 }
 
+TempFolder::TempFolder(const std::string& path) : dir_(temp_name(path)) {
+  std::error_code ec;
+  if (!std::filesystem::create_directory(dir_, ec)) fail(path, ec ? ec.message() : "a temporary folder exists");
+  const std::lock_guard<std::mutex> lock(registry_mutex);
+  registry().insert(dir_);
+}
+
+TempFolder::~TempFolder() {
+  const std::lock_guard<std::mutex> lock(registry_mutex);
+  std::error_code ec;
+  std::filesystem::remove_all(dir_, ec);
+  registry().erase(dir_);
+}
+
 void create_output_folder(const std::string& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
@@ -94,7 +108,8 @@ void create_output_folder(const std::string& dir) {
 
 void remove_unfinished_outputs() noexcept {
   const std::lock_guard<std::mutex> lock(registry_mutex);
-  for (const std::string& t : registry()) ::unlink(t.c_str());
+  std::error_code ec;
+  for (const std::string& t : registry()) std::filesystem::remove_all(t, ec);  // a file or a TempFolder
   registry().clear();
 }
 

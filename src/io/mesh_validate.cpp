@@ -2,13 +2,16 @@
 // trust the counts and list lengths a file declares (OFF resizes to them, PLY loops over them),
 // so a damaged count would make them allocate or loop without bound. This walk allocates
 // nothing for what the file declares, and every number is parsed with range checks.
+#include <algorithm>
 #include <cerrno>
+#include <climits>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include "mesh_formats.hpp"
@@ -99,6 +102,13 @@ struct PlyElement {
   std::vector<PlyProperty> properties;
 };
 
+// An ascii integer within its declared type (CGAL's reader would wrap a uchar 300 to 44).
+bool fits(long long x, int size, char kind) {
+  if (kind == 'u') return x >= 0 && (size >= 8 || std::uint64_t(x) < (std::uint64_t(1) << (8 * size)));
+  const long long half = size >= 8 ? LLONG_MAX : (1LL << (8 * size - 1));
+  return x >= -half && x < half;
+}
+
 bool ply_type(const std::string& t, int& size, char& kind) {
   static const std::map<std::string, std::pair<int, char>> types = {
       {"char", {1, 'i'}}, {"int8", {1, 'i'}}, {"uchar", {1, 'u'}}, {"uint8", {1, 'u'}},
@@ -188,18 +198,33 @@ void validate_ply(const std::string& path) {
     }
   }
   if (format.empty()) fail(path, "PLY: no format line");
+  // What CGAL's reader takes without checking a type (it would dereference a null pointer): the
+  // coordinates, colours and indices it finds by name, in the elements it knows by name.
   std::uint64_t vertices = 0;
-  bool has_faces = false;
+  int vertex_elements = 0, face_elements = 0;
   for (const auto& e : elements) {
-    if (e.name == "vertex") {
-      vertices = e.count;
-      int xyz = 0;
-      for (const auto& p : e.properties) xyz += !p.list && (p.name == "x" || p.name == "y" || p.name == "z");
-      if (xyz != 3) fail(path, "PLY: the vertex element lacks x, y or z");
+    if (e.name == "vertices" || e.name == "faces" || e.name == "halfedge")
+      fail(path, "PLY: element '" + e.name + "' is not supported (one 'vertex' and one 'face' element)");
+    std::set<std::string> names;
+    for (const auto& p : e.properties) {
+      if (!names.insert(p.name).second) fail(path, "PLY: property '" + p.name + "' twice in element " + e.name);
+      const bool colour = p.name == "red" || p.name == "green" || p.name == "blue" || p.name == "r" || p.name == "g" || p.name == "b";
+      if (colour && (e.name == "vertex" || e.name == "face") && (p.list || p.size != 1 || p.kind != 'u'))
+        fail(path, "PLY: colour property '" + p.name + "' of element " + e.name + " is not a uchar");
     }
-    if (e.name == "face") has_faces = true;
+    if (e.name == "vertex") {
+      ++vertex_elements;
+      vertices = e.count;
+      for (const char* c : {"x", "y", "z"}) {
+        const auto it = std::find_if(e.properties.begin(), e.properties.end(), [&](const PlyProperty& p) { return p.name == c; });
+        if (it == e.properties.end()) fail(path, "PLY: the vertex element lacks x, y or z");
+        if (it->list || it->kind != 'f') fail(path, std::string("PLY: vertex property ") + c + " is not a float or double");
+      }
+    }
+    face_elements += e.name == "face";
   }
-  if (!has_faces) fail(path, "PLY: no face element");
+  if (face_elements == 0) fail(path, "PLY: no face element");
+  if (vertex_elements > 1 || face_elements > 1) fail(path, "PLY: more than one vertex or face element");
 
   auto is_indices = [](const PlyElement& e, const PlyProperty& p) {
     return e.name == "face" && p.list && (p.name == "vertex_indices" || p.name == "vertex_index");
@@ -219,14 +244,15 @@ void validate_ply(const std::string& path) {
           if (p.list) {
             if (!tokens.next(t)) fail(path, "PLY: data truncated in element " + e.name + " " + std::to_string(k));
             long long len;
-            if (!whole(t, len) || len < 0 || std::uint64_t(len) > kMaxPolygon) fail(path, "PLY: bad list length '" + t + "' in element " + e.name + " " + std::to_string(k));
+            if (!whole(t, len) || !fits(len, p.count_size, p.count_kind) || len < 0 || std::uint64_t(len) > kMaxPolygon)
+              fail(path, "PLY: bad list length '" + t.substr(0, 40) + "' in element " + e.name + " " + std::to_string(k));
             n = std::uint64_t(len);
           }
           for (std::uint64_t j = 0; j < n; ++j) {
             if (!tokens.next(t)) fail(path, "PLY: data truncated in element " + e.name + " " + std::to_string(k));
             double x;
             long long v;
-            if (p.kind == 'f' ? !real(t, x) : !whole(t, v)) fail(path, "PLY: bad number '" + t.substr(0, 40) + "' in element " + e.name + " " + std::to_string(k));
+            if (p.kind == 'f' ? !real(t, x) : !(whole(t, v) && fits(v, p.size, p.kind))) fail(path, "PLY: bad number '" + t.substr(0, 40) + "' in element " + e.name + " " + std::to_string(k));
             if (is_indices(e, p) && (v < 0 || std::uint64_t(v) >= vertices))
               fail(path, "PLY: face " + std::to_string(k) + " refers to vertex " + std::to_string(v) + " of " + std::to_string(vertices));
           }

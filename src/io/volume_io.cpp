@@ -3,13 +3,11 @@
 #include "usvs/io/volume_io.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
 
 #include <sys/statvfs.h>
-#include <unistd.h>
 
 #include "usvs/core/output_file.hpp"
 #include "volume_formats.hpp"
@@ -93,28 +91,21 @@ void save_volume(const std::string& path, const core::Volume& volume) {
   // A .mhd and its .raw: written under their own names in a fresh folder beside the target (so
   // that the header names its .raw), then moved into place, data before header: the volume
   // appears complete or not at all.
-  static std::atomic<int> counter{0};
   const fs::path target(path);
   const fs::path parent = target.parent_path().empty() ? fs::path(".") : target.parent_path();
   std::error_code ec;
   if (!fs::is_directory(parent, ec)) fail(path, "cannot write: no folder '" + parent.string() + "'");
-  const fs::path tmp = parent / (".usvs-tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
-  if (!fs::create_directory(tmp, ec)) fail(path, "cannot write in '" + parent.string() + "': " + ec.message());
-  try {
-    detail::save_itk((tmp / target.filename()).string(), volume);
-    check_written(path, (tmp / target.filename()).string(), volume);
-    std::vector<fs::path> written;
-    for (const auto& e : fs::directory_iterator(tmp)) written.push_back(e.path());
-    std::stable_partition(written.begin(), written.end(), [&](const fs::path& w) { return w.filename() != target.filename(); });
-    for (const auto& w : written) {
-      fs::rename(w, parent / w.filename(), ec);
-      if (ec) fail(path, "cannot move the written file into place: " + ec.message());
-    }
-  } catch (...) {
-    fs::remove_all(tmp, ec);
-    throw;
+  const core::TempFolder tmp(path);
+  const fs::path written_mhd = fs::path(tmp.path()) / target.filename();
+  detail::save_itk(written_mhd.string(), volume);
+  check_written(path, written_mhd.string(), volume);
+  std::vector<fs::path> written;
+  for (const auto& e : fs::directory_iterator(tmp.path())) written.push_back(e.path());
+  std::stable_partition(written.begin(), written.end(), [&](const fs::path& w) { return w.filename() != target.filename(); });
+  for (const auto& w : written) {
+    fs::rename(w, parent / w.filename(), ec);
+    if (ec) fail(path, "cannot move the written file into place: " + ec.message());
   }
-  fs::remove_all(tmp, ec);
 }
 
 }  // namespace usvs::io

@@ -4,8 +4,10 @@
 // at here; sizes, types and geometry come from ITK (volume_itk.cpp).
 #include <zlib.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -289,6 +291,9 @@ Payload scan_nifti(const std::string& path) {
   int bitpix = 0;
   std::int64_t dims = 0;
   std::array<double, 4> pixdim{};  // qfac, then the voxel sizes
+  int qform_code = 0, sform_code = 0;
+  std::array<double, 6> quatern{};  // quatern_b, c, d, qoffset_x, y, z
+  std::array<double, 12> srow{};    // srow_x, srow_y, srow_z
   if (sizeof_hdr == 348) {
     if (std::memcmp(h.data() + 344, "n+1", 4) != 0) fail(path, "NIfTI: not a single-file NIfTI-1 (magic is not \"n+1\")");
     dims = get(40, std::int16_t{});
@@ -297,6 +302,10 @@ Payload scan_nifti(const std::string& path) {
     vox_offset = get(108, float{});
     p.nifti_slope = get(112, float{});
     p.nifti_inter = get(116, float{});
+    qform_code = get(252, std::int16_t{});
+    sform_code = get(254, std::int16_t{});
+    for (std::size_t i = 0; i < 6; ++i) quatern[i] = get(256 + 4 * i, float{});
+    for (std::size_t i = 0; i < 12; ++i) srow[i] = get(280 + 4 * i, float{});
   } else {
     if (std::memcmp(h.data() + 4, "n+2", 3) != 0) fail(path, "NIfTI: not a single-file NIfTI-2 (magic is not \"n+2\")");
     bitpix = get(14, std::int16_t{});
@@ -305,6 +314,10 @@ Payload scan_nifti(const std::string& path) {
     vox_offset = double(get(168, std::int64_t{}));
     p.nifti_slope = get(176, double{});
     p.nifti_inter = get(184, double{});
+    qform_code = get(344, std::int32_t{});
+    sform_code = get(348, std::int32_t{});
+    for (std::size_t i = 0; i < 6; ++i) quatern[i] = get(352 + 8 * i, double{});
+    for (std::size_t i = 0; i < 12; ++i) srow[i] = get(400 + 8 * i, double{});
   }
   if (!std::isfinite(vox_offset) || vox_offset < sizeof_hdr || vox_offset > 1e12 || vox_offset != std::floor(vox_offset))
     fail(path, "NIfTI: vox_offset " + std::to_string(vox_offset) + " is not a whole position after the header");
@@ -317,6 +330,26 @@ Payload scan_nifti(const std::string& path) {
   for (std::int64_t i = 1; i <= std::min<std::int64_t>(dims, 3); ++i)
     if (!(pixdim[std::size_t(i)] > 0) || !std::isfinite(pixdim[std::size_t(i)]))
       fail(path, "NIfTI: voxel size pixdim[" + std::to_string(i) + "] is " + std::to_string(pixdim[std::size_t(i)]) + " (must be positive and finite)");
+  // The orientation ITK builds from the qform or sform: it aborts the process (vnl's
+  // assert_finite) on a value that is not finite or a column that normalises to one.
+  if (qform_code < 0 || qform_code > 5 || sform_code < 0 || sform_code > 5)
+    fail(path, "NIfTI: qform_code " + std::to_string(qform_code) + " or sform_code " + std::to_string(sform_code) + " is not 0 to 5");
+  if (qform_code > 0) {
+    const double bcd2 = quatern[0] * quatern[0] + quatern[1] * quatern[1] + quatern[2] * quatern[2];
+    if (!(bcd2 <= 1.0001)) fail(path, "NIfTI: the qform quaternion (quatern_b, c, d) is not a unit quaternion's");
+    for (std::size_t i = 3; i < 6; ++i)
+      if (!(std::abs(quatern[i]) <= 1e9)) fail(path, "NIfTI: qoffset is not finite or beyond 10^9 mm");
+  }
+  if (sform_code > 0 && !std::all_of(srow.begin(), srow.end(), [](double x) { return std::isfinite(x); }))
+    fail(path, "NIfTI: the sform holds a value that is not finite");
+  if (sform_code > 0)
+    for (std::size_t c = 0; c < 4; ++c) {
+      const double x = srow[c], y = srow[4 + c], z = srow[8 + c];
+      const double norm = std::sqrt(x * x + y * y + z * z);
+      if (c < 3 && !(norm >= 1e-4 && norm <= 1e4))
+        fail(path, "NIfTI: sform column " + std::to_string(c) + " has length " + std::to_string(norm) + " (a voxel size of 0.0001 to 10000 mm)");
+      if (c == 3 && !(std::abs(x) <= 1e9 && std::abs(y) <= 1e9 && std::abs(z) <= 1e9)) fail(path, "NIfTI: the sform offset is beyond 10^9 mm");
+    }
   p.skip = std::int64_t(vox_offset);
   // The standard: no scaling when scl_slope is 0. A zero slope with an intercept, or a scale
   // that is not finite, is a damaged header rather than a choice (docs/bad-inputs.md).

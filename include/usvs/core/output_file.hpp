@@ -37,10 +37,26 @@ class OutputFile {
   bool committed_ = false;
 };
 
+/// For writers that write several files under their own names (a .mhd and its .raw): a fresh,
+/// empty folder ".tmp-PID-N-NAME" beside `path`, removed with what it holds when destroyed or
+/// by remove_unfinished_outputs(). Move the finished files out of it, the one that names the
+/// others last.
+class TempFolder {
+ public:
+  explicit TempFolder(const std::string& path);
+  ~TempFolder();
+  TempFolder(const TempFolder&) = delete;
+  TempFolder& operator=(const TempFolder&) = delete;
+  [[nodiscard]] const std::string& path() const { return dir_; }
+
+ private:
+  std::string dir_;
+};
+
 /// Creates the folder `dir` and its parents where missing; InputError "cannot write 'DIR': REASON".
 void create_output_folder(const std::string& dir);
 
-/// Removes the temporaries of every OutputFile not yet committed, in any thread (for the
+/// Removes the temporaries of every OutputFile not yet committed and every TempFolder, in any thread (for the
 /// command line's interrupt handling; not async-signal-safe: call it from a normal thread).
 void remove_unfinished_outputs() noexcept;
 

@@ -50,6 +50,18 @@ namespace {
 
 using Image = itk::Image<std::int16_t, 3>;
 
+// io::load_volume(path) is an InputError naming the path and saying `says`.
+void expect_error(const fs::path& path, const std::string& says) {
+  try {
+    (void)io::load_volume(path.string());
+    ADD_FAILURE() << "no error for " << path;
+  } catch (const core::InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(path.string()), std::string::npos) << what;
+    EXPECT_NE(what.find(says), std::string::npos) << what;
+  }
+}
+
 fs::path scratch() {
   const fs::path d = fs::temp_directory_path() / ("usvs_test_volume_itk_" + std::to_string(::getpid()));
   fs::create_directories(d);
@@ -294,10 +306,10 @@ TEST(VolumeItk, FilesWrittenByItkReadAsItkReadsThem) {
 }
 
 // NIfTI: ITK writes the same rigid map into the sform and the qform (both codes set); a file
-// with only one of them (the other's code 0) reads the same, and so does one whose qform is
-// wrong while its sform is right (the sform is the one read when its code is set). The
-// header's own numbers are checked too: the sform maps the index to RAS, the negated x and y
-// of LPS.
+// with only one of them (the other's code 0) reads the same. A qform that disagrees with an
+// sform of the same code, or an sform whose column lengths are not pixdim's, is a damaged
+// header: refused. The header's own numbers are
+// checked too: the sform maps the index to RAS, the negated x and y of LPS.
 TEST(VolumeItk, NiftiSformAndQformReadAsItkReadsThem) {
   for (const bool left : {false, true}) {
     SCOPED_TRACE(left ? "left-handed axes (qfac -1)" : "rotated axes");
@@ -326,20 +338,23 @@ TEST(VolumeItk, NiftiSformAndQformReadAsItkReadsThem) {
       return p;
     };
     auto put16 = [](std::string& s, std::size_t at, std::int16_t x) { std::memcpy(&s[at], &x, 2); };
+    const float zero_qform[6] = {0, 0, 0, 0, 0, 0};  // quatern_b,c,d = 0 (identity), qoffset = 0
     const std::vector<std::string> files = {
         path,
         variant(tag + "qform_only.nii", [&](std::string& s) { put16(s, 254, 0); }),
         variant(tag + "sform_only.nii", [&](std::string& s) { put16(s, 252, 0); }),
-        variant(tag + "qform_wrong.nii",
-                [&](std::string& s) {
-                  const float zero[6] = {0, 0, 0, 0, 0, 0};  // quatern_b,c,d = 0 (identity), qoffset = 0
-                  std::memcpy(&s[256], zero, 24);
-                }),
     };
     for (const auto& f : files) {
       SCOPED_TRACE(f);
       expect_same(io::load_volume(f), *read_itk(f, nifti()), g, 2e-5);
     }
+    const std::string qform_wrong = variant(tag + "qform_wrong.nii", [&](std::string& s) { std::memcpy(&s[256], zero_qform, 24); });
+    expect_error(qform_wrong, "the qform and the sform name the same space (code 1) but disagree");
+    const std::string pixdim_wrong = variant(tag + "pixdim_wrong.nii", [&](std::string& s) {
+      const float size = float(g.spacing.y()) * 1.01f;  // pixdim[2]
+      std::memcpy(&s[84], &size, 4);
+    });
+    expect_error(pixdim_wrong, "sform column 1 has length");
   }
 }
 
@@ -442,16 +457,6 @@ TEST(VolumeItk, DicomFolderIsAVolumeForCaseFilesAndMesh) {
 TEST(VolumeItk, DicomFolderFaultsAreInputErrors) {
   const Geometry g;
   const Image::Pointer ct = make_image(g);
-  auto expect_error = [](const fs::path& dir, const std::string& says) {
-    try {
-      (void)io::load_volume(dir.string());
-      ADD_FAILURE() << "no error for " << dir;
-    } catch (const core::InputError& e) {
-      const std::string what = e.what();
-      EXPECT_NE(what.find(dir.string()), std::string::npos) << what;
-      EXPECT_NE(what.find(says), std::string::npos) << what;
-    }
-  };
   const fs::path empty = scratch() / "no_series";
   fs::create_directories(empty);
   write_bytes((empty / "notes.txt").string(), "not DICOM\n");

@@ -117,7 +117,10 @@ Header check_header(const std::string& path, Format f, itk::ImageIOBase& io) {
     const auto col = io.GetDirection(a);
     for (unsigned r = 0; r < std::min(nd, 3u) && r < col.size(); ++r) direction(int(r), int(a)) = col[r];
   }
-  if (!direction.allFinite() || !(std::abs(direction.determinant()) > 1e-6)) fail(path, what + "the axis directions are singular or not finite");
+  // ITK inverts the directions by an SVD when it builds the image; netlib's SVD never ends on
+  // entries near the double range (a damaged TransformMatrix). check_volume's rule, first.
+  if (!direction.allFinite() || (direction.transpose() * direction - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-4)
+    fail(path, what + "the axis directions are not orthonormal or not finite (singular or sheared directions are not supported)");
   return h;
 }
 

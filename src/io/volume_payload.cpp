@@ -168,6 +168,11 @@ Payload scan_metaimage(const std::string& path) {
   for (const char* k : {"BinaryData", "CompressedData", "BinaryDataByteOrderMSB", "ElementByteOrderMSB"})
     if (fields.count(k) && lower(fields[k]) != "true" && lower(fields[k]) != "false")
       fail(path, std::string("MetaImage: ") + k + " must be True or False (is '" + shown(fields[k]) + "')");
+  if (fields.count("AnatomicalOrientation")) {  // informational, but a damaged one is a damaged header
+    const std::string& o = fields["AnatomicalOrientation"];
+    if (o.size() != nd || o.find_first_not_of("RLAPSI?") != std::string::npos)
+      fail(path, "MetaImage: AnatomicalOrientation '" + shown(o) + "' is not " + std::to_string(nd) + " of the letters R, L, A, P, S, I");
+  }
   const std::int64_t channels = integer(path, fields, {"ElementNumberOfChannels"}, 1);
   if (channels != 1) fail(path, "MetaImage: vector volumes (ElementNumberOfChannels " + std::to_string(channels) + ") are not supported");
   const std::string type = fields.count("ElementType") ? fields["ElementType"] : "";
@@ -185,6 +190,14 @@ Payload scan_metaimage(const std::string& path) {
     if (where.rfind("LIST", 0) == 0 || where.find(' ') != std::string::npos || where.find('%') != std::string::npos)
       fail(path, "MetaImage: multi-file data (ElementDataFile = " + shown(where) + ") is not supported");
     p.data_path = relative_to(path, where);
+    // metaio stops reading at ElementDataFile: what follows in a detached header is not read.
+    if (size_of(path, path) != bytes) {
+      std::ifstream f(path, std::ios::binary);
+      f.seekg(std::streamoff(bytes));
+      std::string rest(std::size_t(std::min<std::uint64_t>(size_of(path, path) - bytes, 1 << 20)), '\0');
+      f.read(rest.data(), std::streamsize(rest.size()));
+      if (!trim(rest).empty()) fail(path, "MetaImage: text after ElementDataFile, the header's last field: '" + shown(trim(rest)) + "'");
+    }
   }
   const std::string compressed = lower(fields.count("CompressedData") ? fields["CompressedData"] : "false");
   const std::string binary = lower(fields.count("BinaryData") ? fields["BinaryData"] : "true");
@@ -201,6 +214,55 @@ Payload scan_metaimage(const std::string& path) {
   return p;
 }
 
+// NRRD's vectors, "(x,y,z)": teem reads each number with sscanf and ignores what follows it
+// ("-11/25" would be -11), so every number is parsed whole here.
+bool nrrd_vector(const std::string& t, std::vector<double>& v) {
+  if (t.size() < 2 || t.front() != '(' || t.back() != ')') return false;
+  v.clear();
+  std::istringstream in(t.substr(1, t.size() - 2));
+  std::string x;
+  while (std::getline(in, x, ',')) {
+    double d;
+    if (!real_value(trim(x), d)) return false;
+    v.push_back(d);
+  }
+  return !v.empty();
+}
+
+// The geometry fields, whole: origin, directions and spacings as numbers, directions of a voxel
+// size's length (check_header checks them again after ITK's reading), and no space without
+// its directions (ITK would silently take a spacing of 1).
+void check_nrrd_geometry(const std::string& path, const std::map<std::string, std::string>& fields) {
+  auto field = [&](const char* k) { const auto it = fields.find(k); return it == fields.end() ? std::string() : it->second; };
+  const bool has_space = fields.count("space") || fields.count("space dimension") || fields.count("space origin");
+  std::vector<double> v;
+  if (const std::string o = field("space origin"); !o.empty()) {
+    if (!nrrd_vector(o, v) || std::any_of(v.begin(), v.end(), [](double x) { return std::abs(x) > 1e9; }))
+      fail(path, "NRRD: space origin '" + shown(o) + "' is not a vector of numbers within 10^9 mm");
+  }
+  if (const std::string d = field("space directions"); !d.empty()) {
+    for (std::size_t at = 0; at < d.size();) {  // vectors "(x,y,z)" (spaces inside allowed) or "none"
+      if (std::isspace(static_cast<unsigned char>(d[at]))) { ++at; continue; }
+      const std::size_t end = d[at] == '(' ? d.find(')', at) : d.find_first_of(" \t", at);
+      const std::string w = d.substr(at, end == std::string::npos ? std::string::npos : end - at + (d[at] == '('));
+      at = end == std::string::npos ? d.size() : end + 1;
+      if (w == "none") continue;
+      double n2 = 0;
+      if (nrrd_vector(w, v))
+        for (double x : v) n2 += x * x;
+      if (!(n2 >= 1e-8 && n2 <= 1e8)) fail(path, "NRRD: space direction '" + shown(w) + "' is not a vector of a voxel size's length (0.0001 to 10000 mm)");
+    }
+  } else if (has_space) {
+    fail(path, "NRRD: a space without space directions (a damaged header: the voxel spacing would be 1)");
+  }
+  if (const std::string sp = field("spacings"); !sp.empty())
+    for (const std::string& w : words(sp)) {
+      double x;
+      if (lower(w) != "nan" && !(real_value(w, x) && std::abs(x) >= 1e-4 && std::abs(x) <= 1e4))
+        fail(path, "NRRD: spacing '" + shown(w) + "' is not a number of 0.0001 to 10000 mm");
+    }
+}
+
 Payload scan_nrrd(const std::string& path) {
   std::uint64_t bytes = 0;
   bool ended = false;
@@ -213,6 +275,7 @@ Payload scan_nrrd(const std::string& path) {
     const auto colon = l.find(": ");
     if (colon != std::string::npos) fields[lower(trim(l.substr(0, colon)))] = trim(l.substr(colon + 2));
   }
+  check_nrrd_geometry(path, fields);
   Payload p;
   const std::string file = fields.count("data file") ? fields["data file"] : fields.count("datafile") ? fields["datafile"] : "";
   if (file.empty()) {
@@ -265,6 +328,30 @@ std::string head(const std::string& path, std::size_t n, bool& gzipped, const ch
   inflateEnd(&z);
   if (rc != Z_OK && rc != Z_STREAM_END && rc != Z_BUF_ERROR) fail(path, std::string(what) + ": gzip data corrupt at the start");
   return out;
+}
+
+// The qform's map from (i, j, k) to (x, y, z), rows of 4 as srow_x/y/z (niftilib's
+// nifti_quatern_to_mat44): quatern = b, c, d, qoffset; pixdim = qfac, voxel sizes.
+std::array<double, 12> qform_matrix(const std::array<double, 6>& quatern, const std::array<double, 4>& pixdim) {
+  double b = quatern[0], c = quatern[1], d = quatern[2];
+  double a = 1 - (b * b + c * c + d * d);
+  if (a < 1e-7) {  // a 180 degree turn: (b, c, d) normalised
+    const double n = 1 / std::sqrt(b * b + c * c + d * d);
+    b *= n, c *= n, d *= n, a = 0;
+  } else {
+    a = std::sqrt(a);
+  }
+  const double R[3][3] = {{a * a + b * b - c * c - d * d, 2 * (b * c - a * d), 2 * (b * d + a * c)},
+                          {2 * (b * c + a * d), a * a + c * c - b * b - d * d, 2 * (c * d - a * b)},
+                          {2 * (b * d - a * c), 2 * (c * d + a * b), a * a + d * d - c * c - b * b}};
+  auto size = [&](std::size_t i) { return pixdim[i] > 0 ? pixdim[i] : 1.0; };  // niftilib's rule
+  const double scale[3] = {size(1), size(2), pixdim[0] < 0 ? -size(3) : size(3)};
+  std::array<double, 12> m{};
+  for (std::size_t r = 0; r < 3; ++r) {
+    for (std::size_t k = 0; k < 3; ++k) m[4 * r + k] = R[r][k] * scale[k];
+    m[4 * r + 3] = quatern[3 + r];
+  }
+  return m;
 }
 
 Payload scan_nifti(const std::string& path) {
@@ -342,14 +429,32 @@ Payload scan_nifti(const std::string& path) {
   }
   if (sform_code > 0 && !std::all_of(srow.begin(), srow.end(), [](double x) { return std::isfinite(x); }))
     fail(path, "NIfTI: the sform holds a value that is not finite");
-  if (sform_code > 0)
-    for (std::size_t c = 0; c < 4; ++c) {
-      const double x = srow[c], y = srow[4 + c], z = srow[8 + c];
-      const double norm = std::sqrt(x * x + y * y + z * z);
-      if (c < 3 && !(norm >= 1e-4 && norm <= 1e4))
-        fail(path, "NIfTI: sform column " + std::to_string(c) + " has length " + std::to_string(norm) + " (a voxel size of 0.0001 to 10000 mm)");
-      if (c == 3 && !(std::abs(x) <= 1e9 && std::abs(y) <= 1e9 && std::abs(z) <= 1e9)) fail(path, "NIfTI: the sform offset is beyond 10^9 mm");
+  if (sform_code > 0) {
+    for (std::size_t r = 0; r < 3; ++r)
+      if (!(std::abs(srow[4 * r + 3]) <= 1e9)) fail(path, "NIfTI: the sform offset is beyond 10^9 mm");
+    // ITK takes the voxel sizes from pixdim and the directions from the sform's columns: their
+    // lengths must be pixdim's (single-precision round-off aside), or the header is damaged.
+    for (std::size_t c = 0; c < 3; ++c) {
+      const double len = std::sqrt(srow[c] * srow[c] + srow[4 + c] * srow[4 + c] + srow[8 + c] * srow[8 + c]);
+      if (!(len >= 1e-4 && len <= 1e4))
+        fail(path, "NIfTI: sform column " + std::to_string(c) + " has length " + (std::ostringstream() << len).str() + " (a voxel size of 0.0001 to 10000 mm)");
+      if (std::int64_t(c) < dims && !(std::abs(len - pixdim[c + 1]) <= 1e-4 * pixdim[c + 1]))
+        fail(path, "NIfTI: sform column " + std::to_string(c) + " has length " + (std::ostringstream() << len).str() + ", pixdim[" +
+                       std::to_string(c + 1) + "] is " + (std::ostringstream() << pixdim[c + 1]).str() + " (a damaged header)");
     }
+  }
+  // A qform and an sform that name the same space (equal codes) are the same map: they differ
+  // by more than single-precision round-off only in a damaged header.
+  if (qform_code > 0 && qform_code == sform_code) {
+    const std::array<double, 12> q = qform_matrix(quatern, pixdim);
+    for (std::size_t i = 0; i < 12; ++i) {
+      const double scale = 1 + std::abs(i % 4 == 3 ? srow[i] : q[i]);
+      if (!(std::abs(q[i] - srow[i]) <= 1e-4 * scale))
+        fail(path, "NIfTI: the qform and the sform name the same space (code " + std::to_string(qform_code) +
+                       ") but disagree (srow_" + "xyz"[i / 4] + "[" + std::to_string(i % 4) + "] " + (std::ostringstream() << srow[i]).str() +
+                       ", the qform's " + (std::ostringstream() << q[i]).str() + "): a damaged header");
+    }
+  }
   p.skip = std::int64_t(vox_offset);
   // The standard: no scaling when scl_slope is 0. A zero slope with an intercept, or a scale
   // that is not finite, is a damaged header rather than a choice (docs/bad-inputs.md).
@@ -481,8 +586,8 @@ void check_payload(const std::string& path, const Payload& p, std::uint64_t voxe
     case Payload::Encoding::gzip: {
       std::uint64_t compressed = available;
       if (p.declared_compressed >= 0) {
-        if (std::uint64_t(p.declared_compressed) > available)
-          fail(path, "CompressedDataSize " + std::to_string(p.declared_compressed) + " is more than the " + std::to_string(available) + " bytes after the header");
+        if (std::uint64_t(p.declared_compressed) != available)
+          fail(path, "CompressedDataSize " + std::to_string(p.declared_compressed) + " is not the " + std::to_string(available) + " bytes of data after the header");
         compressed = std::uint64_t(p.declared_compressed);
       }
       if (skip + need > kMaxInflateRatio * compressed + 1024)

@@ -395,7 +395,13 @@ CaseRun run_case(const std::string& path, std::string_view method, const Setting
     run.preop = slot;
   }
   Registration& reg = *run.preop;
-  const Acquired acquired = acquire(run.c.intraop);
+  const Acquired acquired = [&] {
+    try {
+      return acquire(run.c.intraop);
+    } catch (const core::InputError& e) {  // the fault of what the case names: the case says so
+      throw core::InputError("case '" + path + "': " + e.what());
+    }
+  }();
   if (progress) {
     for (int i = 0; i < 3 && !acquired.exact; ++i) {
       const auto& d = acquired.dropped[i];

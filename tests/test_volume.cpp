@@ -123,12 +123,14 @@ core::Volume balls(const std::vector<std::pair<Eigen::Vector3d, double>>& sphere
   return v;
 }
 
-void expect_input_error(const std::string& path, const std::string& why) {
+// io::load_volume(path) is an InputError naming the file (and saying `says`, when given).
+void expect_input_error(const std::string& path, const std::string& why, const std::string& says = "") {
   try {
     (void)io::load_volume(path);
     ADD_FAILURE() << why << ": no error for " << path;
   } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << "message does not name the file: " << e.what();
+    EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << why << ": the message does not say '" << says << "': " << e.what();
   } catch (const std::exception& e) {
     ADD_FAILURE() << why << ": not an InputError: " << e.what();
   }
@@ -501,4 +503,36 @@ TEST(VolumeIo, BadFilesAreInputErrors) {
   EXPECT_THROW(io::save_volume(file("out.vtk"), big), core::InputError);      // unknown extension
   EXPECT_THROW(io::save_volume(file("no_dir/out.mha"), big), core::InputError);
   EXPECT_THROW(io::save_volume(file("empty.mha"), core::Volume{}), core::InputError);
+}
+
+// Header fields whose damage the readers would not see (docs/bad-inputs.md): each file is one
+// our writer wrote, with one field edited as a flipped byte or a lost line would edit it.
+TEST(VolumeIo, DamagedGeometryFieldsAreInputErrors) {
+  const core::Volume v = small_volume(false, Eigen::Matrix3d::Identity());
+  auto edited = [&](const std::string& name, const std::string& from, const std::string& to) {
+    io::save_volume(file(name), v);
+    std::string bytes = read_bytes(file(name));
+    const std::size_t at = bytes.find(from);
+    EXPECT_NE(at, std::string::npos) << from << " not in " << name;
+    if (at != std::string::npos) bytes.replace(at, from.size(), to);
+    write_bytes(file(name), bytes);
+    return file(name);
+  };
+  // MetaImage: a direction entry near the double range (netlib's SVD inside ITK never ended).
+  expect_input_error(edited("huge_direction.mha", "TransformMatrix = 1 0 0", "TransformMatrix = 1 1e308 0"), "huge direction",
+                     "axis directions are not orthonormal");
+  expect_input_error(edited("orientation.mha", "AnatomicalOrientation = RAI", "AnatomicalOrientation = -inf"), "orientation",
+                     "AnatomicalOrientation '-inf'");
+  const std::string mhd = edited("extra.mhd", "ElementDataFile = extra.raw\n", "ElementDataFile = extra.raw\nElementType = MET_SHORT\n");
+  expect_input_error(mhd, "text after ElementDataFile", "text after ElementDataFile");
+  // NRRD: a number teem would read up to a stray character, and a space without directions
+  // (teem would take a spacing of 1).
+  expect_input_error(edited("origin.nrrd", "space origin: (", "space origin: (1/5,"), "bad origin", "space origin");
+  io::save_volume(file("no_directions.nrrd"), v);
+  std::string nrrd = read_bytes(file("no_directions.nrrd"));
+  const std::size_t line = nrrd.find("space directions:");
+  ASSERT_NE(line, std::string::npos);
+  nrrd.erase(line, nrrd.find('\n', line) + 1 - line);
+  write_bytes(file("no_directions.nrrd"), nrrd);
+  expect_input_error(file("no_directions.nrrd"), "no directions", "a space without space directions");
 }

@@ -306,8 +306,10 @@ TEST(VolumeItk, FilesWrittenByItkReadAsItkReadsThem) {
 }
 
 // NIfTI: ITK writes the same rigid map into the sform and the qform (both codes set); a file
-// with only one of them (the other's code 0) reads the same. A qform that disagrees with an
-// sform of the same code, or an sform whose column lengths are not pixdim's, is a damaged
+// with only one of them (the other's code 0) reads the same, and so does one whose qform's
+// quaternion is wrong while its sform is right (the sform is the one read when its code is
+// set). A qform whose offset disagrees with that of an sform of the same code, or an sform
+// whose column lengths are not pixdim's (ITK takes the voxel sizes from pixdim), is a damaged
 // header: refused. The header's own numbers are
 // checked too: the sform maps the index to RAS, the negated x and y of LPS.
 TEST(VolumeItk, NiftiSformAndQformReadAsItkReadsThem) {
@@ -338,18 +340,22 @@ TEST(VolumeItk, NiftiSformAndQformReadAsItkReadsThem) {
       return p;
     };
     auto put16 = [](std::string& s, std::size_t at, std::int16_t x) { std::memcpy(&s[at], &x, 2); };
-    const float zero_qform[6] = {0, 0, 0, 0, 0, 0};  // quatern_b,c,d = 0 (identity), qoffset = 0
+    const float zero_quaternion[3] = {0, 0, 0};  // quatern_b,c,d = 0: the identity
     const std::vector<std::string> files = {
         path,
         variant(tag + "qform_only.nii", [&](std::string& s) { put16(s, 254, 0); }),
         variant(tag + "sform_only.nii", [&](std::string& s) { put16(s, 252, 0); }),
+        variant(tag + "quaternion_wrong.nii", [&](std::string& s) { std::memcpy(&s[256], zero_quaternion, 12); }),
     };
     for (const auto& f : files) {
       SCOPED_TRACE(f);
       expect_same(io::load_volume(f), *read_itk(f, nifti()), g, 2e-5);
     }
-    const std::string qform_wrong = variant(tag + "qform_wrong.nii", [&](std::string& s) { std::memcpy(&s[256], zero_qform, 24); });
-    expect_error(qform_wrong, "the qform and the sform name the same space (code 1) but disagree");
+    const std::string offset_wrong = variant(tag + "qoffset_wrong.nii", [&](std::string& s) {
+      const float y = h.qoffset[1] + 1.f;  // qoffset_y
+      std::memcpy(&s[272], &y, 4);
+    });
+    expect_error(offset_wrong, "the qform and the sform name the same space (code 1) but put the first voxel at another y");
     const std::string pixdim_wrong = variant(tag + "pixdim_wrong.nii", [&](std::string& s) {
       const float size = float(g.spacing.y()) * 1.01f;  // pixdim[2]
       std::memcpy(&s[84], &size, 4);

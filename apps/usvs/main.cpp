@@ -1,5 +1,6 @@
 // usvs: moment-based multi-plane ultrasound visual servoing and registration (docs/cli.md).
 #include <filesystem>
+#include <new>
 #include <iostream>
 
 #include "common.hpp"
@@ -34,6 +35,9 @@ int main(int argc, char** argv) {
     return 2;
   } catch (const std::invalid_argument& e) {
     std::cerr << "usvs: error: " << e.what() << std::endl;
+    return 2;
+  } catch (const std::bad_alloc&) {  // a resource limit (ulimit -v, a cgroup), not a bug
+    std::cerr << "usvs: error: out of memory (the input needs more memory than usvs may use here)" << std::endl;
     return 2;
   } catch (const std::exception& e) {
     std::cerr << "usvs: internal error: " << e.what() << std::endl;

@@ -330,30 +330,6 @@ std::string head(const std::string& path, std::size_t n, bool& gzipped, const ch
   return out;
 }
 
-// The qform's map from (i, j, k) to (x, y, z), rows of 4 as srow_x/y/z (niftilib's
-// nifti_quatern_to_mat44): quatern = b, c, d, qoffset; pixdim = qfac, voxel sizes.
-std::array<double, 12> qform_matrix(const std::array<double, 6>& quatern, const std::array<double, 4>& pixdim) {
-  double b = quatern[0], c = quatern[1], d = quatern[2];
-  double a = 1 - (b * b + c * c + d * d);
-  if (a < 1e-7) {  // a 180 degree turn: (b, c, d) normalised
-    const double n = 1 / std::sqrt(b * b + c * c + d * d);
-    b *= n, c *= n, d *= n, a = 0;
-  } else {
-    a = std::sqrt(a);
-  }
-  const double R[3][3] = {{a * a + b * b - c * c - d * d, 2 * (b * c - a * d), 2 * (b * d + a * c)},
-                          {2 * (b * c + a * d), a * a + c * c - b * b - d * d, 2 * (c * d - a * b)},
-                          {2 * (b * d - a * c), 2 * (c * d + a * b), a * a + d * d - c * c - b * b}};
-  auto size = [&](std::size_t i) { return pixdim[i] > 0 ? pixdim[i] : 1.0; };  // niftilib's rule
-  const double scale[3] = {size(1), size(2), pixdim[0] < 0 ? -size(3) : size(3)};
-  std::array<double, 12> m{};
-  for (std::size_t r = 0; r < 3; ++r) {
-    for (std::size_t k = 0; k < 3; ++k) m[4 * r + k] = R[r][k] * scale[k];
-    m[4 * r + 3] = quatern[3 + r];
-  }
-  return m;
-}
-
 Payload scan_nifti(const std::string& path) {
   Payload p;
   bool gz = false;
@@ -443,18 +419,15 @@ Payload scan_nifti(const std::string& path) {
                        std::to_string(c + 1) + "] is " + (std::ostringstream() << pixdim[c + 1]).str() + " (a damaged header)");
     }
   }
-  // A qform and an sform that name the same space (equal codes) are the same map: they differ
-  // by more than single-precision round-off only in a damaged header.
-  if (qform_code > 0 && qform_code == sform_code) {
-    const std::array<double, 12> q = qform_matrix(quatern, pixdim);
-    for (std::size_t i = 0; i < 12; ++i) {
-      const double scale = 1 + std::abs(i % 4 == 3 ? srow[i] : q[i]);
-      if (!(std::abs(q[i] - srow[i]) <= 1e-4 * scale))
-        fail(path, "NIfTI: the qform and the sform name the same space (code " + std::to_string(qform_code) +
-                       ") but disagree (srow_" + "xyz"[i / 4] + "[" + std::to_string(i % 4) + "] " + (std::ostringstream() << srow[i]).str() +
-                       ", the qform's " + (std::ostringstream() << q[i]).str() + "): a damaged header");
-    }
-  }
+  // A qform and an sform that name the same space (equal codes) put the first voxel at the same
+  // point (ITK's writer puts one map in both; writers that leave the qform's quaternion at zero
+  // still copy the offset): apart, one of the two offsets is damaged.
+  if (qform_code > 0 && qform_code == sform_code)
+    for (std::size_t r = 0; r < 3; ++r)
+      if (!(std::abs(quatern[3 + r] - srow[4 * r + 3]) <= 1e-4 * (1 + std::abs(srow[4 * r + 3]))))
+        fail(path, std::string("NIfTI: the qform and the sform name the same space (code ") + std::to_string(qform_code) + ") but put the first voxel at another " +
+                       "xyz"[r] + " (qoffset " + (std::ostringstream() << quatern[3 + r]).str() + ", srow " +
+                       (std::ostringstream() << srow[4 * r + 3]).str() + "): a damaged header");
   p.skip = std::int64_t(vox_offset);
   // The standard: no scaling when scl_slope is 0. A zero slope with an intercept, or a scale
   // that is not finite, is a damaged header rather than a choice (docs/bad-inputs.md).

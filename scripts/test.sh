@@ -10,4 +10,4 @@ PYTHONPATH="$PWD/build/python" USVS_CLI="$PWD/build/bin/usvs" /usr/bin/python3 -
 # The same suite under ASan + UBSan with assertions on (build-asan), then a few seconds of each
 # fuzz target (build-fuzz, clang): README "Tests", docs/fuzzing.md.
 bash scripts/sanitize.sh
-bash scripts/fuzz.sh case,segment,image 5
+bash scripts/fuzz.sh all 5

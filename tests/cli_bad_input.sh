@@ -212,4 +212,4 @@ if [ "$failures" -ne 0 ]; then
   echo "$failures failure(s)" >&2
   exit 1
 fi
-echo "all CLI bad-input checks passed"
+echo "all CLI bad-input checks passed (${#bad_cases[@]} bad inputs)"

@@ -523,6 +523,7 @@ TEST(VolumeIo, DamagedGeometryFieldsAreInputErrors) {
                      "axis directions are not orthonormal");
   expect_input_error(edited("orientation.mha", "AnatomicalOrientation = RAI", "AnatomicalOrientation = -inf"), "orientation",
                      "AnatomicalOrientation '-inf'");
+  expect_input_error(edited("no_spacing.mha", "ElementSpacing", "Comment"), "no spacing", "no ElementSpacing");  // metaio: 1 mm
   const std::string mhd = edited("extra.mhd", "ElementDataFile = extra.raw\n", "ElementDataFile = extra.raw\nElementType = MET_SHORT\n");
   expect_input_error(mhd, "text after ElementDataFile", "text after ElementDataFile");
   // NRRD: a number teem would read up to a stray character, and a space without directions

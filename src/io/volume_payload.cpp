@@ -162,6 +162,8 @@ Payload scan_metaimage(const std::string& path) {
   };
   const auto nd = std::size_t(ndims);
   if (!fields.count("DimSize")) fail(path, "MetaImage: no DimSize");
+  if (!fields.count("ElementSpacing") && !fields.count("ElementSize"))  // metaio would take 1 mm
+    fail(path, "MetaImage: no ElementSpacing (a volume states its voxel size)");
   numbers("DimSize", nd, true);
   for (const char* k : {"ElementSpacing", "ElementSize", "Offset", "Origin", "Position", "CenterOfRotation"}) numbers(k, nd, false);
   for (const char* k : {"TransformMatrix", "Rotation", "Orientation"}) numbers(k, nd * nd, false);
@@ -230,8 +232,8 @@ bool nrrd_vector(const std::string& t, std::vector<double>& v) {
 }
 
 // The geometry fields, whole: origin, directions and spacings as numbers, directions of a voxel
-// size's length (check_header checks them again after ITK's reading), and no space without
-// its directions (ITK would silently take a spacing of 1).
+// size's length (check_header checks them again after ITK's reading), and a voxel size stated
+// (ITK would silently take a spacing of 1).
 void check_nrrd_geometry(const std::string& path, const std::map<std::string, std::string>& fields) {
   auto field = [&](const char* k) { const auto it = fields.find(k); return it == fields.end() ? std::string() : it->second; };
   const bool has_space = fields.count("space") || fields.count("space dimension") || fields.count("space origin");
@@ -254,6 +256,8 @@ void check_nrrd_geometry(const std::string& path, const std::map<std::string, st
     }
   } else if (has_space) {
     fail(path, "NRRD: a space without space directions (a damaged header: the voxel spacing would be 1)");
+  } else if (field("spacings").empty()) {  // teem would take 1 mm
+    fail(path, "NRRD: neither space directions nor spacings (a volume states its voxel size)");
   }
   if (const std::string sp = field("spacings"); !sp.empty())
     for (const std::string& w : words(sp)) {
@@ -393,8 +397,8 @@ Payload scan_nifti(const std::string& path) {
   for (std::int64_t i = 1; i <= std::min<std::int64_t>(dims, 3); ++i)
     if (!(pixdim[std::size_t(i)] > 0) || !std::isfinite(pixdim[std::size_t(i)]))
       fail(path, "NIfTI: voxel size pixdim[" + std::to_string(i) + "] is " + std::to_string(pixdim[std::size_t(i)]) + " (must be positive and finite)");
-  // The orientation ITK builds from the qform or sform: it aborts the process (vnl's
-  // assert_finite) on a value that is not finite or a column that normalises to one.
+  // The orientation ITK builds from the qform or sform: vnl's SVD aborts the process
+  // (assert_finite) on a value that is not finite, or on a zero column once normalised.
   if (qform_code < 0 || qform_code > 5 || sform_code < 0 || sform_code > 5)
     fail(path, "NIfTI: qform_code " + std::to_string(qform_code) + " or sform_code " + std::to_string(sform_code) + " is not 0 to 5");
   if (qform_code > 0) {
@@ -403,9 +407,8 @@ Payload scan_nifti(const std::string& path) {
     for (std::size_t i = 3; i < 6; ++i)
       if (!(std::abs(quatern[i]) <= 1e9)) fail(path, "NIfTI: qoffset is not finite or beyond 10^9 mm");
   }
-  if (sform_code > 0 && !std::all_of(srow.begin(), srow.end(), [](double x) { return std::isfinite(x); }))
-    fail(path, "NIfTI: the sform holds a value that is not finite");
   if (sform_code > 0) {
+    if (!std::all_of(srow.begin(), srow.end(), [](double x) { return std::isfinite(x); })) fail(path, "NIfTI: the sform holds a value that is not finite");
     for (std::size_t r = 0; r < 3; ++r)
       if (!(std::abs(srow[4 * r + 3]) <= 1e9)) fail(path, "NIfTI: the sform offset is beyond 10^9 mm");
     // ITK takes the voxel sizes from pixdim and the directions from the sform's columns: their
@@ -617,6 +620,8 @@ void check_inr(const std::string& path) {
   }
   for (const char* k : {"XDIM", "YDIM", "ZDIM", "TYPE", "PIXSIZE", "CPU"})
     if (!fields.count(k)) fail(path, std::string(what) + "no " + k + " in the header");
+  for (const char* k : {"VX", "VY", "VZ"})  // ImageIO would take 1 mm
+    if (!fields.count(k)) fail(path, std::string(what) + "no " + k + " in the header (a volume states its voxel size)");
   std::uint64_t voxels = 1;
   for (const char* k : {"XDIM", "YDIM", "ZDIM", "VDIM"}) {
     if (!fields.count(k)) continue;

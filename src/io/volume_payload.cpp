@@ -423,8 +423,9 @@ Payload scan_nifti(const std::string& path) {
     }
   }
   // A qform and an sform that name the same space (equal codes) put the first voxel at the same
-  // point (ITK's writer puts one map in both; writers that leave the qform's quaternion at zero
-  // still copy the offset): apart, one of the two offsets is damaged.
+  // point (ITK's writer puts one map in both); apart, one of the two offsets is damaged. The
+  // rotations are not compared: some writers leave the quaternion at zero, and ITK then reads
+  // the sform (docs/bad-inputs.md).
   if (qform_code > 0 && qform_code == sform_code)
     for (std::size_t r = 0; r < 3; ++r)
       if (!(std::abs(quatern[3 + r] - srow[4 * r + 3]) <= 1e-4 * (1 + std::abs(srow[4 * r + 3]))))

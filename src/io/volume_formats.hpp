@@ -91,6 +91,12 @@ void check_dicom_file(const std::string& dir, const std::string& file);
   return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
 }
 
+/// Volume::to_index inverts a direction by its transpose: it must be orthonormal (files written
+/// in single precision are off by ~1e-7).
+[[nodiscard]] inline bool orthonormal(const Eigen::Matrix3d& direction) {
+  return direction.allFinite() && (direction.transpose() * direction - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() <= 1e-4;
+}
+
 /// Checks sizes, data length, geometry and values of a volume just read (throws InputError
 /// naming the file) and snaps its direction to an exact rotation or reflection.
 inline void check_volume(core::Volume& v, const std::string& path) {
@@ -103,10 +109,8 @@ inline void check_volume(core::Volume& v, const std::string& path) {
                    " mm (must be 0.0001 to 10000 mm: a damaged header?)");
   if (!v.origin.allFinite() || !v.direction.allFinite()) fail(path, "origin or direction is not finite");
   if (v.origin.cwiseAbs().maxCoeff() > kMaxOrigin) fail(path, "origin more than 10^9 mm from zero (a damaged header?)");
-  // Volume::to_index inverts the direction by its transpose: it must be orthonormal. Files
-  // written in single precision are off by ~1e-7; those are snapped to the nearest rotation.
-  if ((v.direction.transpose() * v.direction - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-4)
-    fail(path, "the axis directions are not orthonormal (singular or sheared directions are not supported)");
+  // Orthonormal, then snapped to the nearest rotation or reflection.
+  if (!orthonormal(v.direction)) fail(path, "the axis directions are not orthonormal (singular or sheared directions are not supported)");
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(v.direction, Eigen::ComputeFullU | Eigen::ComputeFullV);
   v.direction = svd.matrixU() * svd.matrixV().transpose();
   for (float x : v.data)

@@ -119,7 +119,7 @@ Header check_header(const std::string& path, Format f, itk::ImageIOBase& io) {
   }
   // ITK inverts the directions by an SVD when it builds the image; netlib's SVD never ends on
   // entries near the double range (a damaged TransformMatrix). check_volume's rule, first.
-  if (!direction.allFinite() || (direction.transpose() * direction - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-4)
+  if (!orthonormal(direction))
     fail(path, what + "the axis directions are not orthonormal or not finite (singular or sheared directions are not supported)");
   return h;
 }

@@ -38,6 +38,9 @@ std::string shown(const std::string& s, std::size_t most = 40) {
   return t;
 }
 
+// A number for a message, in six significant digits (1.70141e+38, not 39 digits).
+std::string number(double x) { return (std::ostringstream() << x).str(); }
+
 // A whole token as a finite double in the normal range (or zero): an underflow, overflow, NaN or
 // trailing junk is refused.
 bool real_value(const std::string& t, double& x) {
@@ -416,10 +419,10 @@ Payload scan_nifti(const std::string& path) {
     for (std::size_t c = 0; c < 3; ++c) {
       const double len = std::sqrt(srow[c] * srow[c] + srow[4 + c] * srow[4 + c] + srow[8 + c] * srow[8 + c]);
       if (!(len >= 1e-4 && len <= 1e4))
-        fail(path, "NIfTI: sform column " + std::to_string(c) + " has length " + (std::ostringstream() << len).str() + " (a voxel size of 0.0001 to 10000 mm)");
+        fail(path, "NIfTI: sform column " + std::to_string(c) + " has length " + number(len) + " (a voxel size of 0.0001 to 10000 mm)");
       if (std::int64_t(c) < dims && !(std::abs(len - pixdim[c + 1]) <= 1e-4 * pixdim[c + 1]))
-        fail(path, "NIfTI: sform column " + std::to_string(c) + " has length " + (std::ostringstream() << len).str() + ", pixdim[" +
-                       std::to_string(c + 1) + "] is " + (std::ostringstream() << pixdim[c + 1]).str() + " (a damaged header)");
+        fail(path, "NIfTI: sform column " + std::to_string(c) + " has length " + number(len) + ", pixdim[" +
+                       std::to_string(c + 1) + "] is " + number(pixdim[c + 1]) + " (a damaged header)");
     }
   }
   // A qform and an sform that name the same space (equal codes) put the first voxel at the same
@@ -430,8 +433,8 @@ Payload scan_nifti(const std::string& path) {
     for (std::size_t r = 0; r < 3; ++r)
       if (!(std::abs(quatern[3 + r] - srow[4 * r + 3]) <= 1e-4 * (1 + std::abs(srow[4 * r + 3]))))
         fail(path, std::string("NIfTI: the qform and the sform name the same space (code ") + std::to_string(qform_code) + ") but put the first voxel at another " +
-                       "xyz"[r] + " (qoffset " + (std::ostringstream() << quatern[3 + r]).str() + ", srow " +
-                       (std::ostringstream() << srow[4 * r + 3]).str() + "): a damaged header");
+                       "xyz"[r] + " (qoffset " + number(quatern[3 + r]) + ", srow " +
+                       number(srow[4 * r + 3]) + "): a damaged header");
   p.skip = std::int64_t(vox_offset);
   // The standard: no scaling when scl_slope is 0. A zero slope with an intercept, or a scale
   // that is not finite, is a damaged header rather than a choice (docs/bad-inputs.md).

@@ -78,10 +78,9 @@ Settings preset(std::string_view name) {
 
 Settings settings_for(std::string_view method, const SettingsChanges& c) {
   Settings s = preset(method);
-  for (const std::optional<double>& x : {c.search_mm, c.search_deg, c.restart_mm, c.restart_deg})
-    if (x && !(*x >= 0)) throw core::InputError("--restarts, --search, --search-mm, --search-deg, --restart-mm and --restart-deg must be >= 0");
-  if (c.restarts.value_or(0) < 0 || c.search_samples.value_or(0) < 0)
-    throw core::InputError("--restarts, --search, --search-mm, --search-deg, --restart-mm and --restart-deg must be >= 0");
+  bool negative = c.restarts.value_or(0) < 0 || c.search_samples.value_or(0) < 0;
+  for (const std::optional<double>& x : {c.search_mm, c.search_deg, c.restart_mm, c.restart_deg}) negative = negative || (x && !(*x >= 0));
+  if (negative) throw core::InputError("--restarts, --search, --search-mm, --search-deg, --restart-mm and --restart-deg must be >= 0");
   if (s.method != Method::vvs) {
     if (c.max_iterations) s.icp.max_iterations = *c.max_iterations;
     if (s.icp.max_iterations < 1) throw core::InputError("--max-iter must be >= 1 for ICP");
@@ -422,7 +421,7 @@ Result Registration::run(const Acquired& intraop, const core::Pose& init, const 
     // What the data can tell: the pose change that contour errors of the measured size allow,
     // through the features the match ended on (servo::final_features; the paper's for ICP).
     features::View at;
-    features::observe(d.slicer, probe, r.preop_T_probe, at, true, intraop.fov);
+    features::observe_sections(probe, r.preop_sections, at, intraop.fov);
     std::array<double, 3> sigma{};
     for (int i = 0; i < planes; ++i) sigma[std::size_t(i)] = std::isfinite(r.fit.planes[std::size_t(i)].mean_mm) ? r.fit.planes[std::size_t(i)].mean_mm : 0;
     if (at.missing < 0) {
